@@ -1,0 +1,97 @@
+//! The initial state: explicit `[[filaments]]` first (ids 0, 1, …), then
+//! `filament.initial_count` filaments of length ℓ_m at random in the piston.
+
+use crate::model::filament::vertices_for;
+use crate::model::{Filament, World};
+use crate::rng::{self, Purpose};
+use crate::scene::Scene;
+use nalgebra::Vector3;
+
+/// Builds the world at t = 0.
+pub fn initial_world(scene: &Scene) -> World {
+    let seed = scene.run.seed.0;
+    let mut world = World {
+        step: 0,
+        positions: Vec::new(),
+        filaments: Vec::new(),
+        next_filament_id: 0,
+        lid_height: scene.piston.as_ref().map(|p| p.initial_height),
+    };
+    for f in &scene.filaments {
+        let dir = Vector3::from(f.direction).normalize();
+        let start = Vector3::from(f.minus_end);
+        add_straight(&mut world, scene, start, dir, f.length, f.anchored.then_some(dir));
+    }
+    if let Some(p) = &scene.piston {
+        let mut r = rng::stream(seed, Purpose::Placement, 0);
+        let len = scene.filament.max_length;
+        let h = p.initial_height;
+        for _ in 0..scene.filament.initial_count {
+            let (start, dir) = place_one(&mut r, p.radius, h, len, scene.filament.radius);
+            add_straight(&mut world, scene, start, dir, len, None);
+        }
+    }
+    world
+}
+
+fn add_straight(
+    world: &mut World,
+    scene: &Scene,
+    start: Vector3<f64>,
+    dir: Vector3<f64>,
+    length: f64,
+    anchor: Option<Vector3<f64>>,
+) {
+    let n = vertices_for(length, scene.filament.segmentation);
+    let b = length / (n - 1) as f64;
+    let id = world.next_filament_id;
+    world.next_filament_id += 1;
+    let first = world.positions.len() as u32;
+    for k in 0..n {
+        world.positions.push(start + dir * (b * k as f64));
+    }
+    world.filaments.push(Filament {
+        id,
+        first,
+        vertex_count: n,
+        length,
+        anchor,
+        capped: length >= scene.filament.max_length,
+        birth_time: 0.0,
+        noise: rng::stream(scene.run.seed.0, Purpose::Thermal, id),
+    });
+}
+
+/// A straight filament of length `len` with both ends inside the cylinder (radius `radius`,
+/// height `height`), keeping a margin of one filament radius: isotropic direction and uniform
+/// centre, by rejection; if nothing fits in 1000 tries, a horizontal filament through the axis.
+fn place_one(
+    r: &mut rand_chacha::ChaCha8Rng,
+    radius: f64,
+    height: f64,
+    len: f64,
+    margin: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let inside = |p: &Vector3<f64>| {
+        p.z >= margin
+            && p.z <= height - margin
+            && (p.x * p.x + p.y * p.y).sqrt() <= radius - margin
+    };
+    for _ in 0..1000 {
+        let cz = 2.0 * rng::uniform(r) - 1.0;
+        let phi = std::f64::consts::TAU * rng::uniform(r);
+        let sz = (1.0 - cz * cz).sqrt();
+        let dir = Vector3::new(sz * libm::cos(phi), sz * libm::sin(phi), cz);
+        let rr = radius * rng::uniform(r).sqrt();
+        let th = std::f64::consts::TAU * rng::uniform(r);
+        let centre = Vector3::new(rr * libm::cos(th), rr * libm::sin(th), height * rng::uniform(r));
+        let a = centre - dir * (len / 2.0);
+        let b = centre + dir * (len / 2.0);
+        if inside(&a) && inside(&b) {
+            return (a, dir);
+        }
+    }
+    let phi = std::f64::consts::TAU * rng::uniform(r);
+    let dir = Vector3::new(libm::cos(phi), libm::sin(phi), 0.0);
+    (Vector3::new(0.0, 0.0, height / 2.0) - dir * (len / 2.0), dir)
+}

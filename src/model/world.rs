@@ -1,0 +1,66 @@
+//! The world: all filaments and their vertices in flat arrays, the lid, the clock.
+
+use super::Filament;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// Complete simulation state (what a checkpoint stores).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct World {
+    /// Steps taken.
+    pub step: u64,
+    /// Vertex positions of all filaments (µm), filament after filament in `filaments` order.
+    pub positions: Vec<Vector3<f64>>,
+    /// Filaments, sorted by id.
+    pub filaments: Vec<Filament>,
+    /// Id the next new filament gets.
+    pub next_filament_id: u64,
+    /// Lid height z_top (µm), when the scene has a piston.
+    pub lid_height: Option<f64>,
+}
+
+impl World {
+    /// Total contour length of all filaments (µm), summed in filament order.
+    pub fn polymer_length(&self) -> f64 {
+        self.filaments.iter().map(|f| f.length).sum()
+    }
+
+    /// Highest vertex z (µm), 0 without vertices.
+    pub fn top(&self) -> f64 {
+        self.positions.iter().map(|p| p.z).fold(0.0, f64::max)
+    }
+
+    /// Recomputes `first` of every filament from the vertex counts (after a topology change).
+    pub fn reindex(&mut self) {
+        let mut first = 0u32;
+        for f in &mut self.filaments {
+            f.first = first;
+            first += f.vertex_count;
+        }
+        debug_assert_eq!(first as usize, self.positions.len());
+    }
+
+    /// FNV-1a digest of the bit patterns of the state (positions, lengths, lid): two runs
+    /// that agree bit for bit have equal digests.
+    pub fn digest(&self) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut eat = |x: u64| {
+            for b in x.to_le_bytes() {
+                h ^= b as u64;
+                h = h.wrapping_mul(0x0100_0000_01b3);
+            }
+        };
+        eat(self.step);
+        for p in &self.positions {
+            eat(p.x.to_bits());
+            eat(p.y.to_bits());
+            eat(p.z.to_bits());
+        }
+        for f in &self.filaments {
+            eat(f.id);
+            eat(f.length.to_bits());
+        }
+        eat(self.lid_height.unwrap_or(f64::NAN).to_bits());
+        h
+    }
+}

@@ -1,0 +1,175 @@
+//! Symmetric positive-definite band matrices and their Cholesky factorisation, for one
+//! filament's 3n×3n block (bending couples a vertex with its second neighbours, so with
+//! coordinates interleaved the half-bandwidth is 8). Factorisation costs O(n·w²), a solve
+//! O(n·w).
+
+/// A symmetric band matrix holding its lower band row by row: entry (i, j), i − w ≤ j ≤ i, at
+/// `data[i·(w+1) + (i − j)]`.
+#[derive(Debug, Clone, Default)]
+pub struct BandedSpd {
+    dim: usize,
+    half_bandwidth: usize,
+    data: Vec<f64>,
+}
+
+/// The matrix was not positive definite (pivot `index` was `pivot` ≤ 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NotPositiveDefinite {
+    pub index: usize,
+    pub pivot: f64,
+}
+
+impl BandedSpd {
+    /// Resizes to `dim` with half-bandwidth `w` and zeroes every entry (keeps the allocation).
+    pub fn reset(&mut self, dim: usize, w: usize) {
+        self.dim = dim;
+        self.half_bandwidth = w;
+        self.data.clear();
+        self.data.resize(dim * (w + 1), 0.0);
+    }
+
+    /// Dimension.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    #[inline]
+    fn idx(&self, i: usize, j: usize) -> usize {
+        debug_assert!(j <= i && i - j <= self.half_bandwidth && i < self.dim);
+        i * (self.half_bandwidth + 1) + (i - j)
+    }
+
+    /// Adds `v` to entry (i, j) (and so to (j, i)); |i − j| must lie within the band.
+    #[inline]
+    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+        let (a, b) = if i >= j { (i, j) } else { (j, i) };
+        let k = self.idx(a, b);
+        self.data[k] += v;
+    }
+
+    /// Entry (i, j); zero outside the band.
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        let (a, b) = if i >= j { (i, j) } else { (j, i) };
+        if a - b > self.half_bandwidth {
+            0.0
+        } else {
+            self.data[self.idx(a, b)]
+        }
+    }
+
+    /// Replaces row and column `i` by those of the identity (a fixed coordinate).
+    pub fn pin(&mut self, i: usize) {
+        let w = self.half_bandwidth;
+        for j in i.saturating_sub(w)..i {
+            let k = self.idx(i, j);
+            self.data[k] = 0.0;
+        }
+        for r in i + 1..(i + w + 1).min(self.dim) {
+            let k = self.idx(r, i);
+            self.data[k] = 0.0;
+        }
+        let k = self.idx(i, i);
+        self.data[k] = 1.0;
+    }
+
+    /// y = A·x.
+    pub fn mul(&self, x: &[f64], y: &mut [f64]) {
+        let w = self.half_bandwidth;
+        y[..self.dim].fill(0.0);
+        for i in 0..self.dim {
+            let row = &self.data[i * (w + 1)..(i + 1) * (w + 1)];
+            y[i] += row[0] * x[i];
+            for d in 1..=w.min(i) {
+                let a = row[d];
+                let j = i - d;
+                y[i] += a * x[j];
+                y[j] += a * x[i];
+            }
+        }
+    }
+
+    /// Overwrites `self` by its Cholesky factor L (A = L·Lᵀ), lower band.
+    pub fn factorize(&mut self) -> Result<(), NotPositiveDefinite> {
+        let w = self.half_bandwidth;
+        let stride = w + 1;
+        for i in 0..self.dim {
+            let j0 = i.saturating_sub(w);
+            for j in j0..=i {
+                let k0 = j0.max(j.saturating_sub(w));
+                let mut s = self.data[i * stride + (i - j)];
+                for k in k0..j {
+                    s -= self.data[i * stride + (i - k)] * self.data[j * stride + (j - k)];
+                }
+                if i == j {
+                    if !(s > 0.0) {
+                        return Err(NotPositiveDefinite { index: i, pivot: s });
+                    }
+                    self.data[i * stride] = s.sqrt();
+                } else {
+                    self.data[i * stride + (i - j)] = s / self.data[j * stride];
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves L·Lᵀ·x = b in place, `self` being a factor from [`BandedSpd::factorize`].
+    pub fn solve_factored(&self, b: &mut [f64]) {
+        let w = self.half_bandwidth;
+        let stride = w + 1;
+        let n = self.dim;
+        for i in 0..n {
+            let mut s = b[i];
+            for k in i.saturating_sub(w)..i {
+                s -= self.data[i * stride + (i - k)] * b[k];
+            }
+            b[i] = s / self.data[i * stride];
+        }
+        for i in (0..n).rev() {
+            let mut s = b[i];
+            for r in i + 1..(i + w + 1).min(n) {
+                s -= self.data[r * stride + (r - i)] * b[r];
+            }
+            b[i] = s / self.data[i * stride];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solves_a_random_spd_band() {
+        let n = 30;
+        let w = 4;
+        let mut a = BandedSpd::default();
+        a.reset(n, w);
+        // diagonally dominant symmetric band
+        for i in 0..n {
+            a.add(i, i, 10.0 + i as f64 * 0.1);
+            for d in 1..=w.min(i) {
+                a.add(i, i - d, 1.0 / (1.0 + d as f64 + (i % 3) as f64));
+            }
+        }
+        let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+        let mut b = vec![0.0; n];
+        a.mul(&x, &mut b);
+        let mut f = a.clone();
+        f.factorize().unwrap();
+        f.solve_factored(&mut b);
+        for i in 0..n {
+            assert!((b[i] - x[i]).abs() < 1e-12, "{i}: {} vs {}", b[i], x[i]);
+        }
+    }
+
+    #[test]
+    fn rejects_indefinite() {
+        let mut a = BandedSpd::default();
+        a.reset(2, 1);
+        a.add(0, 0, 1.0);
+        a.add(1, 1, 1.0);
+        a.add(1, 0, 2.0);
+        assert!(a.factorize().is_err());
+    }
+}
