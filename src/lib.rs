@@ -24,6 +24,7 @@ pub mod rng;
 pub mod run;
 pub mod scene;
 pub mod solver;
+pub mod spatial;
 
 /// This crate's version, stamped into every output.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -7,7 +7,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "actinet", version, about = "Simulate branched actin networks growing under load")]
+#[command(
+    name = "actinet",
+    version,
+    about = "Simulate branched actin networks growing under load"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -60,7 +60,11 @@ pub fn run(
         if let Some(b) = &bar {
             if k % 200 == 0 || k == steps {
                 b.set_position(k);
-                b.set_message(format!("t = {:.3} s, N = {}", sim.time(), sim.world.filaments.len()));
+                b.set_message(format!(
+                    "t = {:.3} s, N = {}",
+                    sim.time(),
+                    sim.world.filaments.len()
+                ));
             }
         }
     }
@@ -74,7 +78,12 @@ pub fn run(
     }
     let counters = sim.counters();
     let summary = Summary {
-        status: if failure.is_some() { "failed" } else { "completed" }.into(),
+        status: if failure.is_some() {
+            "failed"
+        } else {
+            "completed"
+        }
+        .into(),
         error: failure.as_ref().map(|e| e.to_string()),
         actinet_version: crate::VERSION.into(),
         seed,
@@ -89,8 +98,13 @@ pub fn run(
         },
         final_state: sim.observables(),
         counters,
-        mean_solves_per_filament_step: if counters.filament_steps > 0 {
-            counters.block_solves as f64 / counters.filament_steps as f64
+        mean_solves_per_step: if counters.steps > 0 {
+            counters.solves as f64 / counters.steps as f64
+        } else {
+            0.0
+        },
+        mean_cg_iterations_per_step: if counters.steps > 0 {
+            counters.cg_iterations as f64 / counters.steps as f64
         } else {
             0.0
         },

@@ -67,7 +67,9 @@ mod tests {
 
     #[test]
     fn straight_chain_grows_straight_with_equal_spacing() {
-        let old: Vec<_> = (0..4).map(|i| Vector3::new(0.0, 0.0, 0.03 * i as f64)).collect();
+        let old: Vec<_> = (0..4)
+            .map(|i| Vector3::new(0.0, 0.0, 0.03 * i as f64))
+            .collect();
         let mut out = Vec::new();
         let n = next_vertex_count(4, 0.13, 0.03);
         assert_eq!(n, 5);

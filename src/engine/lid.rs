@@ -25,7 +25,8 @@ pub struct LidControl {
 impl LidControl {
     /// New lid height after measuring `lid_stress` (Pa) with the lid at `height` (µm).
     pub fn next_height(&self, height: f64, lid_stress: f64) -> f64 {
-        let dz = (lid_stress - self.target_stress) * self.area / (self.attenuation * self.stiffness);
+        let dz =
+            (lid_stress - self.target_stress) * self.area / (self.attenuation * self.stiffness);
         let dz = dz.clamp(-self.max_step, self.max_step);
         (height + dz).max(self.floor)
     }

@@ -1,18 +1,25 @@
-//! The semi-implicit step of one filament.
+//! The semi-implicit mechanics step of all filaments together.
 //!
 //! Overdamped Langevin dynamics γ_v·dx/dt = F(x) + ξ with isotropic vertex drag γ_v = Γ(L)/n and
-//! Brownian force ξ of variance 2kTγ_v/dt per coordinate (fluctuation–dissipation). Linearised
-//! backward Euler: (γ_v/dt·I + K)·Δx = F(x_n) + ξ, K = −∂F/∂x, with bending, the axial penalty
-//! and the wall contacts in K. The wall contacts are chosen from the end-of-step positions:
-//! solve, look which vertices are outside, re-solve if that set changed (at most
-//! `solver.contact_iterations` solves), so a vertex entering a wall during the step feels it
-//! within the same step.
+//! Brownian force ξ of variance 2kTγ_v/dt per coordinate (fluctuation–dissipation).
+//! Linearised backward Euler: (γ_v/dt·I + K)·Δx = F(x_n) + ξ, K = −∂F/∂x, with bending, the
+//! axial penalty, wall contacts, steric contacts and branch junctions all in K.
+//!
+//! The matrix is one band block per filament plus the couplings between filaments. Each block
+//! (with the parts of couplings that fall inside it) is factorised by banded Cholesky; when no
+//! coupling crosses filaments that is the exact solve, otherwise it preconditions a conjugate
+//! gradient on the whole system. Contacts (walls and steric) are chosen from the end-of-step
+//! positions: solve, see which are touching, re-solve if that set changed (at most
+//! `solver.contact_iterations` solves).
 
+use super::coupling::Coupling;
 use crate::physics::confinement::Walls;
 use crate::physics::constraints::{restore_lengths, ConstraintWorkspace};
 use crate::physics::{axial, bending, drag};
+use crate::solver::cg::{self, CgParams, CgWorkspace};
 use crate::solver::BandedSpd;
 use nalgebra::Vector3;
+use rayon::prelude::*;
 
 /// Half-bandwidth of a filament block: second neighbours, 3 coordinates interleaved.
 pub const HALF_BANDWIDTH: usize = 8;
@@ -35,34 +42,31 @@ pub struct StepConstants {
     pub contact_iterations: u32,
     /// Largest other stiffness a vertex can feel (pN/µm), to size the axial penalty.
     pub contact_stiffness: f64,
+    pub cg: CgParams,
 }
 
-/// Per-filament scratch, reused from step to step.
-#[derive(Debug, Clone, Default)]
-pub struct FilamentScratch {
-    band: BandedSpd,
-    rhs: Vec<f64>,
-    noise: Vec<f64>,
-    mask: Vec<u8>,
-    new_mask: Vec<u8>,
-    start: Vec<Vector3<f64>>,
-    forces: Vec<Vector3<f64>>,
-    constraints: ConstraintWorkspace,
-}
-
-/// What happened to one filament in one step.
+/// What the mechanics stage did in one step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct FilamentStep {
+pub struct MechanicsOutcome {
     /// Linear solves (1 + re-solves for contact changes).
     pub solves: u32,
-    /// The wall-contact set still changed on the last allowed solve.
+    /// Conjugate-gradient iterations over all solves of the step.
+    pub cg_iterations: u32,
+    /// Largest relative residual of the last solve.
+    pub cg_residual: f64,
+    /// The conjugate gradient failed to converge.
+    pub cg_failed: bool,
+    /// The contact set still changed on the last allowed solve.
     pub contacts_unsettled: bool,
-    /// Largest vertex displacement (µm).
+    /// Active couplings in the last solve.
+    pub active_couplings: u32,
+    /// Largest vertex displacement (µm) and the filament index where it happened.
     pub max_displacement: f64,
-    /// Relative segment-length error left after restoration.
+    pub max_displacement_filament: u32,
+    /// Largest relative segment-length error left after restoration.
     pub length_error: f64,
-    /// A pivot of the block was not positive (should never happen).
-    pub not_positive_definite: bool,
+    /// Filament index of a block that was not positive definite.
+    pub not_positive_definite: Option<u32>,
 }
 
 /// Axial penalty stiffness k_a (pN/µm) for a vertex of drag `gamma_v` at segment `b`.
@@ -71,93 +75,544 @@ pub fn axial_stiffness(c: &StepConstants, gamma_v: f64, b: f64) -> f64 {
     AXIAL_PENALTY_RATIO * (gamma_v / c.dt + bending + c.contact_stiffness)
 }
 
-/// Advances one filament by one step: `pos` are its vertices, `noise_rng` its thermal stream,
-/// `fixed` the number of clamped vertices at the minus end.
-pub fn step_filament(
-    pos: &mut [Vector3<f64>],
-    length: f64,
+/// Per-filament data of one step.
+#[derive(Debug, Clone, Default)]
+struct Block {
+    first: usize,
+    n: usize,
     fixed: usize,
-    noise_rng: &mut rand_chacha::ChaCha8Rng,
-    c: &StepConstants,
-    s: &mut FilamentScratch,
-) -> FilamentStep {
-    let n = pos.len();
-    let dim = 3 * n;
-    let b = length / (n - 1) as f64;
-    let gamma = drag::vertex_drag(length, n as u32, c.radius, c.viscosity);
-    let ka = axial_stiffness(c, gamma, b);
-    let mut out = FilamentStep::default();
+    gamma: f64,
+    b: f64,
+    ka: f64,
+    matrix: BandedSpd,
+    factor: BandedSpd,
+    constraints: ConstraintWorkspace,
+    /// Branch junction to the mother, eliminated exactly in the preconditioner.
+    tree: Option<TreeLink>,
+}
 
-    s.noise.clear();
-    s.noise.resize(dim, 0.0);
-    if c.kt > 0.0 {
-        crate::rng::fill_gaussian(noise_rng, &mut s.noise);
-        let amp = (2.0 * c.kt * gamma / c.dt).sqrt();
-        s.noise.iter_mut().for_each(|x| *x *= amp);
-    }
-    s.start.clear();
-    s.start.extend_from_slice(pos);
-    // forces that do not depend on the contact set
-    s.forces.clear();
-    s.forces.resize(n, Vector3::zeros());
-    bending::add_forces(&s.start, b, c.rigidity, &mut s.forces);
-    axial::add_forces(&s.start, b, ka, &mut s.forces);
+/// The coupling of a daughter's first two vertices with its mother's vertices j, j+1, for the
+/// exact elimination of the branch forest (daughters always have larger indices than mothers).
+#[derive(Debug, Clone, Default)]
+struct TreeLink {
+    mother: u32,
+    /// First coordinate of mother vertex j within the mother's block.
+    mother_offset: usize,
+    /// C[r][p]: daughter coordinate r (< 6) against mother coordinate p (< 6).
+    c: [[f64; 6]; 6],
+    /// W = A'_d⁻¹·C, 3n × 6, column-major.
+    w: Vec<f64>,
+}
 
-    s.mask.clear();
-    match &c.walls {
-        Some(w) => s.mask.extend(s.start.iter().map(|p| w.mask(p))),
-        None => s.mask.resize(n, 0),
+/// Scratch of the mechanics stage, reused from step to step.
+#[derive(Debug, Default)]
+pub struct Mechanics {
+    blocks: Vec<Block>,
+    start: Vec<Vector3<f64>>,
+    forces: Vec<Vector3<f64>>,
+    noise: Vec<f64>,
+    rhs: Vec<f64>,
+    dx: Vec<f64>,
+    mask: Vec<u8>,
+    new_mask: Vec<u8>,
+    pinned: Vec<bool>,
+    /// Per filament, the active couplings touching it (CSR over `coupling_index`).
+    coupling_start: Vec<u32>,
+    coupling_index: Vec<u32>,
+    fill: Vec<u32>,
+    cross: Vec<u32>,
+    cg: CgWorkspace,
+}
+
+/// The filaments a coupling touches, each once, in vertex order.
+fn distinct_filaments(cp: &Coupling) -> impl Iterator<Item = u32> + '_ {
+    let len = cp.len as usize;
+    (0..len)
+        .filter(move |&a| !cp.filament[..a].contains(&cp.filament[a]))
+        .map(move |a| cp.filament[a])
+}
+
+/// Input of one mechanics step: vertex positions (updated in place), filament layout,
+/// thermal streams.
+pub struct FilamentInput<'a> {
+    pub first: usize,
+    pub count: usize,
+    pub length: f64,
+    pub fixed: usize,
+    pub noise: &'a mut rand_chacha::ChaCha8Rng,
+}
+
+fn run_par<T: Send, R: Send>(
+    pool: Option<&rayon::ThreadPool>,
+    items: Vec<T>,
+    f: impl Fn(T) -> R + Sync + Send,
+) -> Vec<R> {
+    match pool {
+        None => items.into_iter().map(f).collect(),
+        Some(p) => p.install(|| items.into_par_iter().map(f).collect()),
     }
-    for solve in 0..c.contact_iterations.max(1) {
-        s.band.reset(dim, HALF_BANDWIDTH);
-        for i in 0..dim {
-            s.band.add(i, i, gamma / c.dt);
+}
+
+/// Splits `data` into consecutive mutable chunks of the given lengths.
+fn split_lengths<'a, T>(
+    mut data: &'a mut [T],
+    lengths: impl Iterator<Item = usize>,
+) -> Vec<&'a mut [T]> {
+    let mut out = Vec::new();
+    for l in lengths {
+        let (head, tail) = std::mem::take(&mut data).split_at_mut(l);
+        out.push(head);
+        data = tail;
+    }
+    out
+}
+
+impl Mechanics {
+    /// Displacements of the last solve (3 per vertex).
+    pub fn displacements(&self) -> &[f64] {
+        &self.dx
+    }
+
+    /// The vertices clamped in place this step (valid after [`Mechanics::prepare`]).
+    pub fn pinned(&self) -> &[bool] {
+        &self.pinned
+    }
+
+    /// First half of a step: drags, thermal forces, explicit forces, clamp flags. Call before
+    /// building couplings (they need [`Mechanics::pinned`]).
+    pub fn prepare(
+        &mut self,
+        positions: &[Vector3<f64>],
+        filaments: Vec<FilamentInput<'_>>,
+        c: &StepConstants,
+        pool: Option<&rayon::ThreadPool>,
+    ) {
+        let nv = positions.len();
+        self.start.clear();
+        self.start.extend_from_slice(positions);
+        self.forces.clear();
+        self.forces.resize(nv, Vector3::zeros());
+        self.noise.clear();
+        self.noise.resize(3 * nv, 0.0);
+        self.pinned.clear();
+        self.pinned.resize(nv, false);
+        self.blocks.resize_with(filaments.len(), Block::default);
+        for (blk, f) in self.blocks.iter_mut().zip(&filaments) {
+            blk.first = f.first;
+            blk.n = f.count;
+            blk.fixed = f.fixed.min(f.count);
+            blk.b = f.length / (f.count - 1) as f64;
+            blk.gamma = drag::vertex_drag(f.length, f.count as u32, c.radius, c.viscosity);
+            blk.ka = axial_stiffness(c, blk.gamma, blk.b);
+            for v in 0..blk.fixed {
+                self.pinned[f.first + v] = true;
+            }
         }
-        bending::add_stiffness(n, b, c.rigidity, &mut s.band);
-        axial::add_stiffness(&s.start, ka, &mut s.band);
-        s.rhs.clear();
-        for i in 0..n {
-            let mut f = s.forces[i];
-            if let (Some(w), m) = (&c.walls, s.mask[i]) {
-                if m != 0 {
-                    // normals at the current candidate position of the vertex
-                    w.add_linearised(i, m, &pos[i], &s.start[i], &mut f, &mut s.band);
+        let counts: Vec<usize> = filaments.iter().map(|f| f.count).collect();
+        let forces = split_lengths(&mut self.forces, counts.iter().copied());
+        let noise = split_lengths(&mut self.noise, counts.iter().map(|n| 3 * n));
+        let start = &self.start;
+        let jobs: Vec<_> = filaments
+            .into_iter()
+            .zip(forces)
+            .zip(noise)
+            .zip(self.blocks.iter())
+            .collect();
+        run_par(pool, jobs, |(((f, forces), noise), blk)| {
+            let x = &start[f.first..f.first + f.count];
+            bending::add_forces(x, blk.b, c.rigidity, forces);
+            axial::add_forces(x, blk.b, blk.ka, forces);
+            if c.kt > 0.0 {
+                crate::rng::fill_gaussian(f.noise, noise);
+                let amp = (2.0 * c.kt * blk.gamma / c.dt).sqrt();
+                noise.iter_mut().for_each(|x| *x *= amp);
+            }
+        });
+    }
+
+    /// Second half of a step: solves with contacts iterated to consistency, moves `positions`
+    /// and restores segment lengths. `couplings` come from the start-of-step positions.
+    pub fn solve(
+        &mut self,
+        positions: &mut [Vector3<f64>],
+        couplings: &mut [Coupling],
+        c: &StepConstants,
+        pool: Option<&rayon::ThreadPool>,
+    ) -> MechanicsOutcome {
+        let nv = positions.len();
+        let mut out = MechanicsOutcome::default();
+        for cp in couplings.iter_mut() {
+            for a in 0..cp.len as usize {
+                if self.pinned[cp.vertex[a] as usize] {
+                    cp.grad[a] = Vector3::zeros();
                 }
             }
-            s.rhs
-                .extend_from_slice(&[f.x + s.noise[3 * i], f.y + s.noise[3 * i + 1], f.z + s.noise[3 * i + 2]]);
         }
-        for i in 0..3 * fixed.min(n) {
-            s.band.pin(i);
-            s.rhs[i] = 0.0;
+        self.mask.clear();
+        match &c.walls {
+            Some(w) => self.mask.extend(self.start.iter().map(|p| w.mask(p))),
+            None => self.mask.resize(nv, 0),
         }
-        out.solves = solve + 1;
-        if s.band.factorize().is_err() {
-            out.not_positive_definite = true;
-            return out;
+        let iterations = c.contact_iterations.max(1);
+        for solve in 0..iterations {
+            out.solves = solve + 1;
+            self.index_couplings(couplings);
+            if let Some(bad) = self.assemble_and_factor(positions, couplings, c, pool) {
+                out.not_positive_definite = Some(bad);
+                return out;
+            }
+            // preconditioner solve (exact unless steric couplings cross filaments), then CG on
+            // the coupled system; a re-solve after a contact change starts from the last
+            // solution, which differs only near the changed contacts
+            let has_steric_cross = self
+                .cross
+                .iter()
+                .any(|&ci| couplings[ci as usize].unilateral);
+            if solve == 0 || !has_steric_cross {
+                self.dx.clear();
+                self.dx.extend_from_slice(&self.rhs);
+                self.block_solve_in_place(pool);
+            }
+            if !self.cross.is_empty() {
+                let info = self.conjugate_gradient(couplings, c, pool);
+                out.cg_iterations += info.iterations;
+                out.cg_residual = info.relative_residual;
+                if !info.converged {
+                    out.cg_failed = true;
+                    return out;
+                }
+            }
+            for i in 0..nv {
+                positions[i] = self.start[i]
+                    + Vector3::new(self.dx[3 * i], self.dx[3 * i + 1], self.dx[3 * i + 2]);
+            }
+            // contact consistency
+            let mut changed = false;
+            if let Some(w) = &c.walls {
+                self.new_mask.clear();
+                self.new_mask.extend(positions.iter().map(|p| w.mask(p)));
+                if self.new_mask != self.mask {
+                    changed = true;
+                    std::mem::swap(&mut self.mask, &mut self.new_mask);
+                }
+            }
+            for cp in couplings.iter_mut().filter(|cp| cp.unilateral) {
+                let now = cp.residual_after(&self.dx) < 0.0;
+                if now != cp.active {
+                    cp.active = now;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+            if solve + 1 == iterations {
+                out.contacts_unsettled = true;
+            }
         }
-        s.band.solve_factored(&mut s.rhs);
-        for i in 0..n {
-            pos[i] = s.start[i] + Vector3::new(s.rhs[3 * i], s.rhs[3 * i + 1], s.rhs[3 * i + 2]);
+        out.active_couplings = couplings.iter().filter(|c| c.active).count() as u32;
+        // exact segment lengths
+        let counts: Vec<usize> = self.blocks.iter().map(|b| b.n).collect();
+        let parts = split_lengths(positions, counts.into_iter());
+        let jobs: Vec<_> = parts.into_iter().zip(self.blocks.iter_mut()).collect();
+        let errors = run_par(pool, jobs, |(x, blk)| {
+            restore_lengths(
+                x,
+                blk.b,
+                blk.fixed,
+                LENGTH_TOLERANCE,
+                20,
+                &mut blk.constraints,
+            )
+            .max_relative_error
+        });
+        out.length_error = errors.into_iter().fold(0.0, f64::max);
+        for (fi, blk) in self.blocks.iter().enumerate() {
+            for v in blk.first..blk.first + blk.n {
+                let d = (positions[v] - self.start[v]).norm();
+                if !(d <= out.max_displacement) {
+                    out.max_displacement = d;
+                    out.max_displacement_filament = fi as u32;
+                    if d.is_nan() {
+                        return out;
+                    }
+                }
+            }
         }
-        let Some(w) = &c.walls else { break };
-        s.new_mask.clear();
-        s.new_mask.extend(pos.iter().map(|p| w.mask(p)));
-        if s.new_mask == s.mask {
-            break;
-        }
-        if solve + 1 == c.contact_iterations.max(1) {
-            out.contacts_unsettled = true;
-            break;
-        }
-        std::mem::swap(&mut s.mask, &mut s.new_mask);
+        out
     }
-    let r = restore_lengths(pos, b, fixed, LENGTH_TOLERANCE, 20, &mut s.constraints);
-    out.length_error = r.max_relative_error;
-    out.max_displacement = pos
-        .iter()
-        .zip(&s.start)
-        .map(|(a, b)| (a - b).norm())
-        .fold(0.0, f64::max);
-    out
+
+    /// Indexes the active couplings by filament (CSR) and lists those crossing filaments.
+    fn index_couplings(&mut self, couplings: &[Coupling]) {
+        let nf = self.blocks.len();
+        self.coupling_start.clear();
+        self.coupling_start.resize(nf + 1, 0);
+        self.cross.clear();
+        for cp in couplings.iter().filter(|c| c.active) {
+            for f in distinct_filaments(cp) {
+                self.coupling_start[f as usize + 1] += 1;
+            }
+        }
+        for f in 0..nf {
+            self.coupling_start[f + 1] += self.coupling_start[f];
+        }
+        self.coupling_index.clear();
+        self.coupling_index
+            .resize(self.coupling_start[nf] as usize, 0);
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.coupling_start[..nf]);
+        for (ci, cp) in couplings.iter().enumerate().filter(|(_, c)| c.active) {
+            for f in distinct_filaments(cp) {
+                self.coupling_index[self.fill[f as usize] as usize] = ci as u32;
+                self.fill[f as usize] += 1;
+            }
+            if cp.is_cross() {
+                self.cross.push(ci as u32);
+            }
+        }
+    }
+
+    fn assemble_and_factor(
+        &mut self,
+        positions: &[Vector3<f64>],
+        couplings: &[Coupling],
+        c: &StepConstants,
+        pool: Option<&rayon::ThreadPool>,
+    ) -> Option<u32> {
+        let nv = positions.len();
+        self.rhs.clear();
+        self.rhs.resize(3 * nv, 0.0);
+        let counts: Vec<usize> = self.blocks.iter().map(|b| 3 * b.n).collect();
+        let rhs = split_lengths(&mut self.rhs, counts.into_iter());
+        let (start, forces, noise, mask) = (&self.start, &self.forces, &self.noise, &self.mask);
+        let (cstart, cindex) = (&self.coupling_start, &self.coupling_index);
+        let jobs: Vec<_> = self.blocks.iter_mut().zip(rhs).enumerate().collect();
+        let results: Vec<()> = run_par(pool, jobs, |(fi, (blk, rhs))| {
+            let (f0, n) = (blk.first, blk.n);
+            let x = &start[f0..f0 + n];
+            let m = &mut blk.matrix;
+            m.reset(3 * n, HALF_BANDWIDTH);
+            for i in 0..3 * n {
+                m.add(i, i, blk.gamma / c.dt);
+            }
+            bending::add_stiffness(n, blk.b, c.rigidity, m);
+            axial::add_stiffness(x, blk.ka, m);
+            for i in 0..n {
+                let v = f0 + i;
+                let mut f = forces[v];
+                if let (Some(w), true) = (&c.walls, mask[v] != 0) {
+                    w.add_linearised(i, mask[v], &positions[v], &start[v], &mut f, m);
+                }
+                rhs[3 * i] = f.x + noise[3 * v];
+                rhs[3 * i + 1] = f.y + noise[3 * v + 1];
+                rhs[3 * i + 2] = f.z + noise[3 * v + 2];
+            }
+            let mine = fi as u32;
+            for &ci in &cindex[cstart[fi] as usize..cstart[fi + 1] as usize] {
+                let cp = &couplings[ci as usize];
+                let len = cp.len as usize;
+                for a in 0..len {
+                    if cp.filament[a] != mine {
+                        continue;
+                    }
+                    let la = cp.vertex[a] as usize - f0;
+                    let fa = cp.force(a);
+                    rhs[3 * la] += fa.x;
+                    rhs[3 * la + 1] += fa.y;
+                    rhs[3 * la + 2] += fa.z;
+                    for b in 0..len {
+                        if cp.filament[b] != mine {
+                            continue;
+                        }
+                        let lb = cp.vertex[b] as usize - f0;
+                        for r in 0..3 {
+                            for q in 0..3 {
+                                let (row, col) = (3 * la + r, 3 * lb + q);
+                                if row >= col {
+                                    let e = cp.entry(a, b, r, q);
+                                    if e != 0.0 {
+                                        m.add(row, col, e);
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            for i in 0..3 * blk.fixed {
+                m.pin(i);
+                rhs[i] = 0.0;
+            }
+            blk.factor.clone_from(&blk.matrix);
+        });
+        drop(results);
+        self.factor_forest(couplings)
+    }
+
+    /// Factorises the blocks with the branch forest eliminated exactly: from the last filament
+    /// to the first, each daughter's block is factorised and its Schur complement C·A'⁻¹·Cᵀ
+    /// subtracted from its mother's block (within the band: vertices j and j+1).
+    fn factor_forest(&mut self, couplings: &[Coupling]) -> Option<u32> {
+        for blk in &mut self.blocks {
+            blk.tree = None;
+        }
+        for &ci in &self.cross {
+            let cp = &couplings[ci as usize];
+            if cp.unilateral {
+                continue;
+            }
+            // daughter = the filament of larger index
+            let len = cp.len as usize;
+            let d = *cp.filament[..len].iter().max().unwrap();
+            let m = *cp.filament[..len].iter().min().unwrap();
+            let (dfirst, mfirst) = (self.blocks[d as usize].first, self.blocks[m as usize].first);
+            let mj = cp.filament[..len]
+                .iter()
+                .zip(&cp.vertex[..len])
+                .filter(|(f, _)| **f == m)
+                .map(|(_, v)| *v as usize - mfirst)
+                .min()
+                .unwrap();
+            let blk = &mut self.blocks[d as usize];
+            let link = blk.tree.get_or_insert_with(|| TreeLink {
+                mother: m,
+                mother_offset: 3 * mj,
+                ..TreeLink::default()
+            });
+            debug_assert_eq!(link.mother_offset, 3 * mj);
+            for a in (0..len).filter(|&a| cp.filament[a] == d) {
+                let la = cp.vertex[a] as usize - dfirst;
+                for b in (0..len).filter(|&b| cp.filament[b] == m) {
+                    let lb = cp.vertex[b] as usize - mfirst - mj;
+                    for r in 0..3 {
+                        for q in 0..3 {
+                            link.c[3 * la + r][3 * lb + q] += cp.entry(a, b, r, q);
+                        }
+                    }
+                }
+            }
+        }
+        for f in (0..self.blocks.len()).rev() {
+            let (head, tail) = self.blocks.split_at_mut(f);
+            let blk = &mut tail[0];
+            if blk.factor.factorize().is_err() {
+                return Some(f as u32);
+            }
+            let Some(link) = blk.tree.as_mut() else {
+                continue;
+            };
+            let dim = 3 * blk.n;
+            link.w.clear();
+            link.w.resize(6 * dim, 0.0);
+            for q in 0..6 {
+                let col = &mut link.w[q * dim..(q + 1) * dim];
+                for r in 0..6.min(dim) {
+                    col[r] = link.c[r][q];
+                }
+                blk.factor.solve_factored(col);
+            }
+            let mother = &mut head[link.mother as usize];
+            let off = link.mother_offset;
+            for p in 0..6 {
+                for q in 0..=p {
+                    let mut s = 0.0;
+                    for r in 0..6.min(dim) {
+                        s += link.c[r][p] * link.w[q * dim + r];
+                    }
+                    mother.factor.add(off + p, off + q, -s);
+                }
+            }
+        }
+        None
+    }
+
+    /// dx ← M⁻¹·dx (blocks and branch forest exact).
+    fn block_solve_in_place(&mut self, _pool: Option<&rayon::ThreadPool>) {
+        forest_solve(&self.blocks, &mut self.dx);
+    }
+
+    fn conjugate_gradient(
+        &mut self,
+        couplings: &[Coupling],
+        c: &StepConstants,
+        pool: Option<&rayon::ThreadPool>,
+    ) -> cg::CgInfo {
+        let blocks = &self.blocks;
+        let cross = &self.cross;
+        let apply = |x: &[f64], out: &mut [f64]| {
+            block_mul(blocks, x, out, pool);
+            for &ci in cross {
+                let cp = &couplings[ci as usize];
+                let len = cp.len as usize;
+                for a in 0..len {
+                    let va = 3 * cp.vertex[a] as usize;
+                    let mut acc = Vector3::zeros();
+                    for b in 0..len {
+                        if cp.filament[b] == cp.filament[a] {
+                            continue;
+                        }
+                        let vb = 3 * cp.vertex[b] as usize;
+                        acc += cp.block_apply(a, b, &Vector3::new(x[vb], x[vb + 1], x[vb + 2]));
+                    }
+                    out[va] += acc.x;
+                    out[va + 1] += acc.y;
+                    out[va + 2] += acc.z;
+                }
+            }
+        };
+        let precondition = |r: &[f64], z: &mut [f64]| {
+            z.copy_from_slice(r);
+            forest_solve(blocks, z);
+        };
+        cg::solve(
+            c.cg,
+            &self.rhs,
+            &mut self.dx,
+            &mut self.cg,
+            apply,
+            precondition,
+        )
+    }
+}
+
+/// v ← M⁻¹·v for M = blocks + branch junctions: eliminate from the leaves (last filament) to
+/// the roots, then substitute back from the roots.
+fn forest_solve(blocks: &[Block], v: &mut [f64]) {
+    for blk in blocks.iter().rev() {
+        let (a, n) = (3 * blk.first, 3 * blk.n);
+        blk.factor.solve_factored(&mut v[a..a + n]);
+        if let Some(link) = &blk.tree {
+            let m = &blocks[link.mother as usize];
+            let off = 3 * m.first + link.mother_offset;
+            for p in 0..6 {
+                let mut s = 0.0;
+                for r in 0..6.min(n) {
+                    s += link.c[r][p] * v[a + r];
+                }
+                v[off + p] -= s;
+            }
+        }
+    }
+    for blk in blocks {
+        let Some(link) = &blk.tree else { continue };
+        let (a, n) = (3 * blk.first, 3 * blk.n);
+        let m = &blocks[link.mother as usize];
+        let off = 3 * m.first + link.mother_offset;
+        let xm: [f64; 6] = std::array::from_fn(|p| v[off + p]);
+        for q in 0..6 {
+            let col = &link.w[q * n..(q + 1) * n];
+            for r in 0..n {
+                v[a + r] -= col[r] * xm[q];
+            }
+        }
+    }
+}
+
+fn block_mul(blocks: &[Block], x: &[f64], out: &mut [f64], pool: Option<&rayon::ThreadPool>) {
+    let parts = split_lengths(out, blocks.iter().map(|b| 3 * b.n));
+    let jobs: Vec<_> = parts.into_iter().zip(blocks.iter()).collect();
+    run_par(pool, jobs, |(y, blk)| {
+        let off = 3 * blk.first;
+        blk.matrix.mul(&x[off..off + 3 * blk.n], y);
+    });
 }

@@ -9,9 +9,11 @@
 //! 4. **lid** ([`lid`]): the numerical AFM moves the lid;
 //! 5. **health**: non-finite values or runaway displacements stop the run with an error.
 
+pub mod coupling;
 pub mod growth;
 pub mod lid;
 pub mod mechanics;
+pub mod nucleation;
 pub mod setup;
 pub mod simulation;
 pub mod stability;

@@ -16,11 +16,24 @@ pub fn initial_world(scene: &Scene) -> World {
         filaments: Vec::new(),
         next_filament_id: 0,
         lid_height: scene.piston.as_ref().map(|p| p.initial_height),
+        nucleators: Vec::new(),
+        next_nucleator_id: 0,
+        creation_rng: scene
+            .nucleators
+            .as_ref()
+            .map(|_| rng::stream(seed, Purpose::NucleatorCreation, 0)),
     };
     for f in &scene.filaments {
         let dir = Vector3::from(f.direction).normalize();
         let start = Vector3::from(f.minus_end);
-        add_straight(&mut world, scene, start, dir, f.length, f.anchored.then_some(dir));
+        add_straight(
+            &mut world,
+            scene,
+            start,
+            dir,
+            f.length,
+            f.anchored.then_some(dir),
+        );
     }
     if let Some(p) = &scene.piston {
         let mut r = rng::stream(seed, Purpose::Placement, 0);
@@ -58,6 +71,7 @@ fn add_straight(
         anchor,
         capped: length >= scene.filament.max_length,
         birth_time: 0.0,
+        branch: None,
         noise: rng::stream(scene.run.seed.0, Purpose::Thermal, id),
     });
 }
@@ -73,9 +87,7 @@ fn place_one(
     margin: f64,
 ) -> (Vector3<f64>, Vector3<f64>) {
     let inside = |p: &Vector3<f64>| {
-        p.z >= margin
-            && p.z <= height - margin
-            && (p.x * p.x + p.y * p.y).sqrt() <= radius - margin
+        p.z >= margin && p.z <= height - margin && (p.x * p.x + p.y * p.y).sqrt() <= radius - margin
     };
     for _ in 0..1000 {
         let cz = 2.0 * rng::uniform(r) - 1.0;
@@ -84,7 +96,11 @@ fn place_one(
         let dir = Vector3::new(sz * libm::cos(phi), sz * libm::sin(phi), cz);
         let rr = radius * rng::uniform(r).sqrt();
         let th = std::f64::consts::TAU * rng::uniform(r);
-        let centre = Vector3::new(rr * libm::cos(th), rr * libm::sin(th), height * rng::uniform(r));
+        let centre = Vector3::new(
+            rr * libm::cos(th),
+            rr * libm::sin(th),
+            height * rng::uniform(r),
+        );
         let a = centre - dir * (len / 2.0);
         let b = centre + dir * (len / 2.0);
         if inside(&a) && inside(&b) {
@@ -93,5 +109,8 @@ fn place_one(
     }
     let phi = std::f64::consts::TAU * rng::uniform(r);
     let dir = Vector3::new(libm::cos(phi), libm::sin(phi), 0.0);
-    (Vector3::new(0.0, 0.0, height / 2.0) - dir * (len / 2.0), dir)
+    (
+        Vector3::new(0.0, 0.0, height / 2.0) - dir * (len / 2.0),
+        dir,
+    )
 }

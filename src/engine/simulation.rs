@@ -1,15 +1,19 @@
 //! [`Simulation`]: owns the world (the state) and the scratch of the stepper, and advances it.
 
+use super::coupling::{
+    branch_couplings, BranchConstants, ContactSearch, Coupling, StericConstants,
+};
 use super::growth::{next_vertex_count, resample, MIN_LENGTH};
 use super::lid::LidControl;
-use super::mechanics::{step_filament, FilamentScratch, FilamentStep, StepConstants};
+use super::mechanics::{FilamentInput, Mechanics, MechanicsOutcome, StepConstants};
+use super::nucleation::{self, BottomSegments};
 use crate::error::NumericsError;
 use crate::model::{Filament, World};
 use crate::physics::confinement::Walls;
 use crate::physics::{drag, ratchet};
 use crate::scene::Scene;
+use crate::solver::cg::CgParams;
 use nalgebra::Vector3;
-use rayon::prelude::*;
 use serde::Serialize;
 
 /// A vertex moving further than this in one step (µm) means the run went unstable.
@@ -47,16 +51,26 @@ pub struct Observables {
 /// Health and cost counters over the whole run (reported in `summary.json`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct Counters {
-    /// Filament block solves, all steps.
-    pub block_solves: u64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Linear solves of the whole system (1 per step + contact re-solves).
+    pub solves: u64,
+    /// Conjugate-gradient iterations, all solves.
+    pub cg_iterations: u64,
+    /// Most CG iterations in one step.
+    pub max_cg_iterations_per_step: u32,
+    /// Largest final relative CG residual.
+    pub max_cg_residual: f64,
+    /// Active couplings (steric contacts and branch springs) summed over steps.
+    pub active_couplings: u64,
     /// Filament-steps (one filament advanced by one step).
     pub filament_steps: u64,
+    /// Steps whose contact set had not settled after the last allowed solve.
+    pub unsettled_contacts: u64,
     /// Vertex-steps (one vertex advanced by one step).
     pub vertex_steps: u64,
-    /// Most solves one filament needed in one step (contact re-solves).
+    /// Most solves one step needed (contact re-solves).
     pub max_solves_per_step: u32,
-    /// Filament-steps whose wall-contact set had not settled after the last allowed solve.
-    pub unsettled_contacts: u64,
     /// Largest relative segment-length error after restoration.
     pub max_length_error: f64,
     /// Largest single-step vertex displacement (µm).
@@ -84,8 +98,14 @@ pub struct Simulation {
     /// The state; everything else can be rebuilt from the scene and this.
     pub world: World,
     constants: StepConstants,
+    steric: Option<StericConstants>,
+    branches: Option<BranchConstants>,
     lid: Option<LidControl>,
-    scratch: Vec<FilamentScratch>,
+    mechanics: Mechanics,
+    contacts: ContactSearch,
+    couplings: Vec<Coupling>,
+    bottom: BottomSegments,
+    tip_contact: Vec<Vector3<f64>>,
     spare: Vec<Vector3<f64>>,
     pool: Option<rayon::ThreadPool>,
     last: StepReport,
@@ -115,8 +135,23 @@ impl Simulation {
             walls,
             contact_iterations: scene.solver.contact_iterations,
             contact_stiffness: walls.map_or(0.0, |w| w.stiffness)
-                + scene.steric.as_ref().map_or(0.0, |s| s.stiffness),
+                + scene.steric.as_ref().map_or(0.0, |s| s.stiffness)
+                + scene.nucleators.as_ref().map_or(0.0, |n| n.link_stiffness),
+            cg: CgParams {
+                tolerance: scene.solver.tolerance,
+                max_iterations: scene.solver.max_iterations,
+            },
         };
+        let steric = scene.steric.as_ref().map(|st| StericConstants {
+            stiffness: st.stiffness,
+            contact: 2.0 * scene.filament.radius,
+            margin: steric_margin(&scene),
+        });
+        let branches = scene.nucleators.as_ref().map(|n| BranchConstants {
+            link_stiffness: n.link_stiffness,
+            angular_stiffness: n.angular_stiffness,
+            angle: n.branch_angle.to_radians(),
+        });
         let lid = match (&scene.lid, &scene.piston) {
             (Some(l), Some(p)) => Some(LidControl {
                 target_stress: l.stress,
@@ -142,8 +177,14 @@ impl Simulation {
             scene,
             world,
             constants,
+            steric,
+            branches,
             lid,
-            scratch: Vec::new(),
+            mechanics: Mechanics::default(),
+            contacts: ContactSearch::default(),
+            couplings: Vec::new(),
+            bottom: BottomSegments::default(),
+            tip_contact: Vec::new(),
             spare: Vec::new(),
             pool,
             last: StepReport::default(),
@@ -183,15 +224,18 @@ impl Simulation {
     /// Advances the state by one time step.
     pub fn step(&mut self) -> Result<StepReport, NumericsError> {
         self.constants.walls = self.walls();
-        let outcomes = self.mechanics();
-        self.check_health(&outcomes)?;
+        let time = self.time();
+        nucleation::step(&mut self.world, &self.scene, time, &mut self.bottom);
+        let outcome = self.mechanics();
+        self.check_health(&outcome)?;
         let report = self.measure_walls();
         self.last = report;
         self.grow();
         if let (Some(lid), Some(h)) = (&self.lid, self.world.lid_height) {
             let next = lid.next_height(h, report.lid_stress);
-            let raw = h + (report.lid_stress - lid.target_stress) * lid.area
-                / (lid.attenuation * lid.stiffness);
+            let raw = h
+                + (report.lid_stress - lid.target_stress) * lid.area
+                    / (lid.attenuation * lid.stiffness);
             if (raw - h).abs() > lid.max_step {
                 self.counters.lid_clipped_steps += 1;
             }
@@ -204,83 +248,123 @@ impl Simulation {
         Ok(report)
     }
 
-    fn mechanics(&mut self) -> Vec<FilamentStep> {
-        let n = self.world.filaments.len();
-        if self.scratch.len() < n {
-            self.scratch.resize_with(n, FilamentScratch::default);
-        }
+    fn mechanics(&mut self) -> MechanicsOutcome {
         let c = self.constants;
-        let mut slices: Vec<&mut [Vector3<f64>]> = Vec::with_capacity(n);
-        let mut rest: &mut [Vector3<f64>] = &mut self.world.positions;
-        for f in &self.world.filaments {
-            let (head, tail) = std::mem::take(&mut rest).split_at_mut(f.vertex_count as usize);
-            slices.push(head);
-            rest = tail;
-        }
-        let work = |(f, (pos, s)): (&mut Filament, (&mut [Vector3<f64>], &mut FilamentScratch))| {
-            let fixed = f.fixed_vertices();
-            step_filament(pos, f.length, fixed, &mut f.noise, &c, s)
-        };
-        let jobs = self
+        let pool = self.pool.as_ref();
+        let inputs: Vec<FilamentInput<'_>> = self
             .world
             .filaments
             .iter_mut()
-            .zip(slices.into_iter().zip(self.scratch.iter_mut()));
-        match &self.pool {
-            None => jobs.map(work).collect(),
-            Some(pool) => {
-                let jobs: Vec<_> = jobs.collect();
-                pool.install(|| jobs.into_par_iter().map(work).collect())
+            .map(|f| FilamentInput {
+                first: f.first as usize,
+                count: f.vertex_count as usize,
+                length: f.length,
+                fixed: f.fixed_vertices(),
+                noise: &mut f.noise,
+            })
+            .collect();
+        self.mechanics
+            .prepare(&self.world.positions, inputs, &c, pool);
+        self.couplings.clear();
+        if let Some(st) = &self.steric {
+            self.contacts.steric_couplings(
+                &self.world,
+                st,
+                self.mechanics.pinned(),
+                &mut self.couplings,
+            );
+        }
+        if let Some(b) = &self.branches {
+            branch_couplings(&self.world, b, &mut self.couplings);
+        }
+        let out = self
+            .mechanics
+            .solve(&mut self.world.positions, &mut self.couplings, &c, pool);
+        // contact forces at the end of the step, for the growth law
+        self.tip_contact.clear();
+        self.tip_contact
+            .resize(self.world.positions.len(), Vector3::zeros());
+        let dx = self.mechanics.displacements();
+        for cp in self.couplings.iter().filter(|c| c.active && c.unilateral) {
+            let r = cp.residual_after(dx);
+            for a in 0..cp.len as usize {
+                self.tip_contact[cp.vertex[a] as usize] -= cp.grad[a] * (cp.k * r);
             }
         }
+        out
     }
 
-    fn check_health(&mut self, outcomes: &[FilamentStep]) -> Result<(), NumericsError> {
+    fn check_health(&mut self, o: &MechanicsOutcome) -> Result<(), NumericsError> {
         let dt = self.scene.run.dt;
         let (time, step) = (self.time(), self.world.step);
-        let fail = |f: &Filament, what: String, cause: &str| NumericsError::Unstable {
+        let id_of = |fi: u32| self.world.filaments.get(fi as usize).map_or(0, |f| f.id);
+        let fail = |fi: u32, what: String, cause: &str| NumericsError::Unstable {
             time,
             step,
-            filament: f.id,
+            filament: id_of(fi),
             what,
             cause: cause.to_string(),
             suggested_dt: dt / 10.0,
         };
-        for (f, o) in self.world.filaments.iter().zip(outcomes) {
-            let c = &mut self.counters;
-            c.block_solves += o.solves as u64;
-            c.filament_steps += 1;
-            c.vertex_steps += f.vertex_count as u64;
-            c.max_solves_per_step = c.max_solves_per_step.max(o.solves);
-            c.unsettled_contacts += o.contacts_unsettled as u64;
-            if o.not_positive_definite {
-                return Err(fail(f, "the implicit matrix is not positive definite".into(),
-                    "a stiffness is negative or not finite"));
-            }
-            let finite = self.world.positions[f.range()]
-                .iter()
-                .all(|p| p.iter().all(|x| x.is_finite()));
-            if !finite || !o.max_displacement.is_finite() {
-                return Err(fail(f, "a vertex position is not finite".into(),
-                    "forces too large for the time step"));
-            }
-            if o.max_displacement > RUNAWAY_DISPLACEMENT {
-                return Err(fail(
-                    f,
-                    format!("a vertex moved {:.3} µm in one step", o.max_displacement),
-                    "forces too large for the time step (stiff contacts or walls)",
-                ));
-            }
-            if o.length_error > 1e-6 {
-                return Err(fail(
-                    f,
-                    format!("segment lengths off by {:.2e} after restoration", o.length_error),
-                    "the filament bent by more than its segment within one step",
-                ));
-            }
-            c.max_length_error = c.max_length_error.max(o.length_error);
-            c.max_displacement = c.max_displacement.max(o.max_displacement);
+        let c = &mut self.counters;
+        c.steps += 1;
+        c.solves += o.solves as u64;
+        c.cg_iterations += o.cg_iterations as u64;
+        c.max_cg_iterations_per_step = c.max_cg_iterations_per_step.max(o.cg_iterations);
+        c.max_cg_residual = c.max_cg_residual.max(o.cg_residual);
+        c.active_couplings += o.active_couplings as u64;
+        c.filament_steps += self.world.filaments.len() as u64;
+        c.vertex_steps += self.world.positions.len() as u64;
+        c.max_solves_per_step = c.max_solves_per_step.max(o.solves);
+        c.unsettled_contacts += o.contacts_unsettled as u64;
+        if let Some(fi) = o.not_positive_definite {
+            return Err(fail(
+                fi,
+                "the implicit matrix is not positive definite".into(),
+                "a stiffness is negative or not finite",
+            ));
         }
+        if o.cg_failed {
+            return Err(NumericsError::NoConvergence {
+                time,
+                step,
+                iterations: o.cg_iterations,
+                residual: o.cg_residual,
+                tolerance: self.scene.solver.tolerance,
+            });
+        }
+        let finite = self
+            .world
+            .positions
+            .iter()
+            .all(|p| p.iter().all(|x| x.is_finite()));
+        if !finite || !o.max_displacement.is_finite() {
+            return Err(fail(
+                o.max_displacement_filament,
+                "a vertex position is not finite".into(),
+                "forces too large for the time step",
+            ));
+        }
+        if o.max_displacement > RUNAWAY_DISPLACEMENT {
+            return Err(fail(
+                o.max_displacement_filament,
+                format!("a vertex moved {:.3} µm in one step", o.max_displacement),
+                "forces too large for the time step (stiff contacts or walls)",
+            ));
+        }
+        if o.length_error > 1e-6 {
+            return Err(fail(
+                o.max_displacement_filament,
+                format!(
+                    "segment lengths off by {:.2e} after restoration",
+                    o.length_error
+                ),
+                "a filament bent by more than its segment within one step",
+            ));
+        }
+        let c = &mut self.counters;
+        c.max_length_error = c.max_length_error.max(o.length_error);
+        c.max_displacement = c.max_displacement.max(o.max_displacement);
         Ok(())
     }
 
@@ -307,7 +391,11 @@ impl Simulation {
     /// Opposing load on the plus end of `f` (pN): the wall force on the tip vertex projected on
     /// the end direction, counted when it pushes the tip back.
     pub fn plus_end_load(&self, f: &Filament) -> f64 {
-        let Some(w) = self.walls() else { return 0.0 };
+        let w = self.walls().unwrap_or(Walls {
+            radius: f64::INFINITY,
+            lid: f64::INFINITY,
+            stiffness: 0.0,
+        });
         let r = f.range();
         let tip = self.world.positions[r.end - 1];
         let prev = self.world.positions[r.end - 2];
@@ -316,7 +404,8 @@ impl Simulation {
         if len == 0.0 {
             return 0.0;
         }
-        (-w.force(&tip).dot(&(d / len))).max(0.0)
+        let contact = self.tip_contact.get(r.end - 1).copied().unwrap_or_default();
+        (-(w.force(&tip) + contact).dot(&(d / len))).max(0.0)
     }
 
     fn grow(&mut self) {
@@ -387,6 +476,7 @@ impl Simulation {
             Some(p) if height > 0.0 => polymer / (p.area() * height),
             _ => 0.0,
         };
+        let nuc = nucleation::counts(w);
         let drag_total = w
             .filaments
             .iter()
@@ -402,9 +492,23 @@ impl Simulation {
             lid_stress: self.last.lid_stress,
             bottom_stress: self.last.bottom_stress,
             drag: drag_total,
-            nucleators_free: 0,
-            nucleators_bound: 0,
-            nucleators_branched: 0,
+            nucleators_free: nuc.0,
+            nucleators_bound: nuc.1,
+            nucleators_branched: nuc.2,
         }
     }
+}
+
+/// Steric search margin beyond 2r (µm): three r.m.s. one-step centre-of-mass displacements of
+/// an ℓ_m filament, per REFERENCE.md §3.3, so that contacts forming within a step are seen.
+pub fn steric_margin(scene: &Scene) -> f64 {
+    let f = &scene.filament;
+    let len = if f.max_length.is_finite() {
+        f.max_length
+    } else {
+        0.3
+    };
+    let gamma = drag::filament_drag(len, f.radius, scene.medium.viscosity);
+    let step = (2.0 * scene.medium.kt / gamma * scene.run.dt).sqrt();
+    (3.0 * step).max(f.radius)
 }

@@ -41,7 +41,10 @@ pub fn warnings(s: &Scene) -> Vec<Warning> {
     let len = if f.max_length.is_finite() {
         f.max_length
     } else {
-        s.filaments.iter().map(|x| x.length).fold(f.segmentation * 10.0, f64::max)
+        s.filaments
+            .iter()
+            .map(|x| x.length)
+            .fold(f.segmentation * 10.0, f64::max)
     };
     let n = crate::model::filament::vertices_for(len, f.segmentation);
     let b = len / (n - 1) as f64;
@@ -74,7 +77,10 @@ pub fn warnings(s: &Scene) -> Vec<Warning> {
         if l.max_step > 0.01 * p.initial_height.max(0.1) * 100.0 {
             w.push(Warning {
                 key: "lid.max_step".into(),
-                message: format!("{} µm per step is large compared with the piston", l.max_step),
+                message: format!(
+                    "{} µm per step is large compared with the piston",
+                    l.max_step
+                ),
             });
         }
     }

@@ -23,6 +23,8 @@ pub struct Filament {
     pub capped: bool,
     /// Simulated time of creation (s).
     pub birth_time: f64,
+    /// The branch junction tying this filament's minus end to its mother, if it is a daughter.
+    pub branch: Option<crate::model::BranchLink>,
     /// The filament's own thermal-noise stream.
     pub noise: ChaCha8Rng,
 }

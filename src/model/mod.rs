@@ -2,7 +2,9 @@
 //! (checkpoints); the engine's matrices and buffers are scratch rebuilt from it.
 
 pub mod filament;
+pub mod nucleator;
 mod world;
 
 pub use filament::Filament;
+pub use nucleator::{BranchLink, Nucleator, NucleatorState};
 pub use world::World;

@@ -17,6 +17,12 @@ pub struct World {
     pub next_filament_id: u64,
     /// Lid height z_top (µm), when the scene has a piston.
     pub lid_height: Option<f64>,
+    /// Nucleators, sorted by id.
+    pub nucleators: Vec<crate::model::Nucleator>,
+    /// Id the next new nucleator gets.
+    pub next_nucleator_id: u64,
+    /// The nucleator-creation stream.
+    pub creation_rng: Option<rand_chacha::ChaCha8Rng>,
 }
 
 impl World {
@@ -28,6 +34,11 @@ impl World {
     /// Highest vertex z (µm), 0 without vertices.
     pub fn top(&self) -> f64 {
         self.positions.iter().map(|p| p.z).fold(0.0, f64::max)
+    }
+
+    /// Index of the filament with id `id` in `filaments` (they are sorted by id).
+    pub fn filament_index(&self, id: u64) -> Option<usize> {
+        self.filaments.binary_search_by_key(&id, |f| f.id).ok()
     }
 
     /// Recomputes `first` of every filament from the vertex counts (after a topology change).

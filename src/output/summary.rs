@@ -32,8 +32,10 @@ pub struct Summary {
     pub final_state: Observables,
     /// Solver and health counters.
     pub counters: Counters,
-    /// Mean block solves per filament-step (1 = no contact re-solve was needed).
-    pub mean_solves_per_filament_step: f64,
+    /// Mean linear solves per step (1 = no contact re-solve was needed).
+    pub mean_solves_per_step: f64,
+    /// Mean conjugate-gradient iterations per step (0 when no coupling crosses filaments).
+    pub mean_cg_iterations_per_step: f64,
     /// Warnings about the scene and the run.
     pub warnings: Vec<Warning>,
 }

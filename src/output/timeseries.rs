@@ -66,7 +66,9 @@ impl TimeseriesWriter {
 
     /// Flushes to disk, reporting any write error.
     pub fn finish(mut self) -> Result<(), RunError> {
-        self.out.flush().map_err(|e| RunError::output(&self.path, e))?;
+        self.out
+            .flush()
+            .map_err(|e| RunError::output(&self.path, e))?;
         self.out
             .get_ref()
             .sync_all()
@@ -106,7 +108,9 @@ impl PositionsWriter {
 
     /// Flushes to disk, reporting any write error.
     pub fn finish(mut self) -> Result<(), RunError> {
-        self.out.flush().map_err(|e| RunError::output(&self.path, e))?;
+        self.out
+            .flush()
+            .map_err(|e| RunError::output(&self.path, e))?;
         self.out
             .get_ref()
             .sync_all()

@@ -29,7 +29,13 @@ mod tests {
     /// REFERENCE.md §2b table (η = 0.1, r = 0.005).
     #[test]
     fn matches_the_reference_table() {
-        for (l, g) in [(0.1, 0.03605), (0.2, 0.05699), (0.3, 0.07615), (0.5, 0.11156), (1.0, 0.19167)] {
+        for (l, g) in [
+            (0.1, 0.03605),
+            (0.2, 0.05699),
+            (0.3, 0.07615),
+            (0.5, 0.11156),
+            (1.0, 0.19167),
+        ] {
             assert_relative_eq!(filament_drag(l, 0.005, 0.1), g, max_relative = 2e-4);
         }
     }

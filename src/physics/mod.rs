@@ -4,7 +4,9 @@
 
 pub mod axial;
 pub mod bending;
+pub mod branch;
 pub mod confinement;
 pub mod constraints;
 pub mod drag;
 pub mod ratchet;
+pub mod steric;

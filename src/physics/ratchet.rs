@@ -22,7 +22,13 @@ mod tests {
     /// REFERENCE.md §2a numbers, f0 = 1.68 pN.
     #[test]
     fn reference_values() {
-        for (f, v) in [(0.0, 0.9), (0.5, 0.643), (1.0, 0.451), (2.0, 0.204), (3.0, 0.0677)] {
+        for (f, v) in [
+            (0.0, 0.9),
+            (0.5, 0.643),
+            (1.0, 0.451),
+            (2.0, 0.204),
+            (3.0, 0.0677),
+        ] {
             assert!((growth_speed(f, 1.0, 0.1, 1.68) - v).abs() < 6e-4, "{f}");
         }
         let fs = stall_force(1.0, 0.1, 1.68);

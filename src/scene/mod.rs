@@ -298,6 +298,11 @@ pub struct Nucleators {
     pub branch_angle: f64,
     /// Stiffness of that angle (pN·µm/rad).
     pub angular_stiffness: f64,
+    /// Stiffness of the zero-length spring tying a daughter's minus end to its mother (pN/µm);
+    /// the paper is silent (project choice).
+    pub link_stiffness: f64,
+    /// Length of a newly nucleated daughter (µm); the paper is silent (project choice).
+    pub initial_length: f64,
 }
 
 impl Default for Nucleators {
@@ -310,6 +315,8 @@ impl Default for Nucleators {
             nucleation_rate: 1000.0,
             branch_angle: 70.0,
             angular_stiffness: 0.5,
+            link_stiffness: 1000.0,
+            initial_length: 0.005,
         }
     }
 }
@@ -334,18 +341,18 @@ impl Scene {
         file: &str,
         overrides: &[String],
     ) -> Result<(Scene, Vec<Warning>), SceneError> {
-        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            SceneError::Parse {
-                file: file.to_string(),
-                message: one_line(&e.to_string()),
-            }
-        })?;
+        let mut table: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| SceneError::Parse {
+                    file: file.to_string(),
+                    message: one_line(&e.to_string()),
+                })?;
         for arg in overrides {
             apply_override(&mut table, arg)?;
         }
         validate::check_keys_and_types(&table, file)?;
-        let scene: Scene = Scene::deserialize(toml::Value::Table(table))
-            .map_err(|e| SceneError::Parse {
+        let scene: Scene =
+            Scene::deserialize(toml::Value::Table(table)).map_err(|e| SceneError::Parse {
                 file: file.to_string(),
                 message: one_line(&e.to_string()),
             })?;

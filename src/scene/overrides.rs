@@ -60,7 +60,10 @@ mod tests {
         apply_override(&mut t, "filament.growth_force=inf").unwrap();
         assert_eq!(t["lid"]["stress"].as_integer(), Some(1273));
         assert_eq!(t["run"]["seed"].as_integer(), Some(7));
-        assert!(t["filament"]["growth_force"].as_float().unwrap().is_infinite());
+        assert!(t["filament"]["growth_force"]
+            .as_float()
+            .unwrap()
+            .is_infinite());
     }
 
     #[test]

@@ -223,9 +223,21 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
     let r = &s.run;
     c.range("run.dt", r.dt, 0.0, false, 1.0, false, "s")?;
     c.range("run.duration", r.duration, 0.0, true, 1e7, false, "s")?;
-    c.range("run.sample_interval", r.sample_interval, 0.0, false, 1e7, false, "s")?;
+    c.range(
+        "run.sample_interval",
+        r.sample_interval,
+        0.0,
+        false,
+        1e7,
+        false,
+        "s",
+    )?;
     if r.threads > 1024 {
-        return Err(c.fail("run.threads", r.threads, "must lie in [0, 1024] (0 = all cores)"));
+        return Err(c.fail(
+            "run.threads",
+            r.threads,
+            "must lie in [0, 1024] (0 = all cores)",
+        ));
     }
     if r.sample_interval < r.dt {
         return Err(c.fail(
@@ -244,7 +256,11 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
     }
     let nsteps = r.duration / r.dt;
     if nsteps > 1e12 {
-        return Err(c.fail("run.duration", r.duration, "is more than 1e12 steps of run.dt"));
+        return Err(c.fail(
+            "run.duration",
+            r.duration,
+            "is more than 1e12 steps of run.dt",
+        ));
     }
     if (nsteps - nsteps.round()).abs() > 1e-6 * nsteps.max(1.0) {
         warnings.push(Warning {
@@ -258,13 +274,25 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
         });
     }
 
-    c.range("medium.viscosity", s.medium.viscosity, 0.0, false, 1e6, false, "pN·s/µm²")?;
+    c.range(
+        "medium.viscosity",
+        s.medium.viscosity,
+        0.0,
+        false,
+        1e6,
+        false,
+        "pN·s/µm²",
+    )?;
     c.range("medium.kT", s.medium.kt, 0.0, true, 1.0, false, "pN·µm")?;
 
     let sv = &s.solver;
     c.range("solver.tolerance", sv.tolerance, 0.0, false, 0.1, false, "")?;
     if sv.max_iterations == 0 || sv.max_iterations > 1_000_000 {
-        return Err(c.fail("solver.max_iterations", sv.max_iterations, "must lie in [1, 1000000]"));
+        return Err(c.fail(
+            "solver.max_iterations",
+            sv.max_iterations,
+            "must lie in [1, 1000000]",
+        ));
     }
     if sv.contact_iterations == 0 || sv.contact_iterations > 100 {
         return Err(c.fail(
@@ -276,12 +304,32 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
 
     if let Some(p) = &s.piston {
         c.range("piston.radius", p.radius, 0.0, false, 1e3, false, "µm")?;
-        c.range("piston.initial_height", p.initial_height, 0.0, false, 1e4, false, "µm")?;
-        c.range("piston.confine_stiffness", p.confine_stiffness, 0.0, false, 1e9, false, "pN/µm")?;
+        c.range(
+            "piston.initial_height",
+            p.initial_height,
+            0.0,
+            false,
+            1e4,
+            false,
+            "µm",
+        )?;
+        c.range(
+            "piston.confine_stiffness",
+            p.confine_stiffness,
+            0.0,
+            false,
+            1e9,
+            false,
+            "pN/µm",
+        )?;
     }
     if let Some(l) = &s.lid {
         if s.piston.is_none() {
-            return Err(c.fail("lid", "[lid]", "needs a [piston] section (the lid closes it)"));
+            return Err(c.fail(
+                "lid",
+                "[lid]",
+                "needs a [piston] section (the lid closes it)",
+            ));
         }
         c.range("lid.stress", l.stress, 0.0, true, 1e7, false, "Pa")?;
         c.range("lid.attenuation", l.attenuation, 0.0, false, 1e6, false, "")?;
@@ -289,11 +337,43 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
     }
 
     let f = &mut s.filament;
-    c.range("filament.rigidity", f.rigidity, 0.0, true, 1e3, false, "pN·µm²")?;
+    c.range(
+        "filament.rigidity",
+        f.rigidity,
+        0.0,
+        true,
+        1e3,
+        false,
+        "pN·µm²",
+    )?;
     c.range("filament.radius", f.radius, 0.0, false, 1.0, false, "µm")?;
-    c.range("filament.segmentation", f.segmentation, 0.0, false, 100.0, false, "µm")?;
-    c.range("filament.max_length", f.max_length, 0.0, false, 1e4, true, "µm")?;
-    c.range("filament.growth_speed", f.growth_speed, 0.0, true, 1e4, false, "µm/s")?;
+    c.range(
+        "filament.segmentation",
+        f.segmentation,
+        0.0,
+        false,
+        100.0,
+        false,
+        "µm",
+    )?;
+    c.range(
+        "filament.max_length",
+        f.max_length,
+        0.0,
+        false,
+        1e4,
+        true,
+        "µm",
+    )?;
+    c.range(
+        "filament.growth_speed",
+        f.growth_speed,
+        0.0,
+        true,
+        1e4,
+        false,
+        "µm/s",
+    )?;
     c.range(
         "filament.depolymerization_speed",
         f.depolymerization_speed,
@@ -340,7 +420,11 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
         (None, None) => f.growth_force = Some(f64::INFINITY),
     }
     if f.initial_count > 1_000_000 {
-        return Err(c.fail("filament.initial_count", f.initial_count, "must lie in [0, 1000000]"));
+        return Err(c.fail(
+            "filament.initial_count",
+            f.initial_count,
+            "must lie in [0, 1000000]",
+        ));
     }
     if f.initial_count > 0 && s.piston.is_none() {
         return Err(c.fail(
@@ -360,7 +444,11 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
     for (i, fil) in s.filaments.iter().enumerate() {
         let key = |k: &str| format!("filaments[{i}].{k}");
         if fil.minus_end.iter().any(|x| !x.is_finite()) {
-            return Err(c.fail(&key("minus_end"), format!("{:?}", fil.minus_end), "must be finite"));
+            return Err(c.fail(
+                &key("minus_end"),
+                format!("{:?}", fil.minus_end),
+                "must be finite",
+            ));
         }
         let n2: f64 = fil.direction.iter().map(|x| x * x).sum();
         if !(n2 > 1e-24 && n2.is_finite()) {
@@ -386,7 +474,15 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
     }
 
     if let Some(st) = &s.steric {
-        c.range("steric.stiffness", st.stiffness, 0.0, false, 1e9, false, "pN/µm")?;
+        c.range(
+            "steric.stiffness",
+            st.stiffness,
+            0.0,
+            false,
+            1e9,
+            false,
+            "pN/µm",
+        )?;
     }
     if let Some(n) = &s.nucleators {
         if s.piston.is_none() {
@@ -396,14 +492,66 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
                 "needs a [piston] section (nucleators live on its bottom disk)",
             ));
         }
-        c.range("nucleators.surface_rate", n.surface_rate, 0.0, true, 1e7, false, "µm⁻²·s⁻¹")?;
-        c.range("nucleators.diffusion", n.diffusion, 0.0, true, 1e3, false, "µm²/s")?;
-        c.range("nucleators.binding_rate", n.binding_rate, 0.0, true, 1e9, false, "s⁻¹")?;
-        c.range("nucleators.binding_range", n.binding_range, 0.0, false, 1.0, false, "µm")?;
-        c.range("nucleators.nucleation_rate", n.nucleation_rate, 0.0, true, 1e9, false, "s⁻¹")?;
-        c.range("nucleators.branch_angle", n.branch_angle, 0.0, false, 180.0, false, "degree")?;
+        c.range(
+            "nucleators.surface_rate",
+            n.surface_rate,
+            0.0,
+            true,
+            1e7,
+            false,
+            "µm⁻²·s⁻¹",
+        )?;
+        c.range(
+            "nucleators.diffusion",
+            n.diffusion,
+            0.0,
+            true,
+            1e3,
+            false,
+            "µm²/s",
+        )?;
+        c.range(
+            "nucleators.binding_rate",
+            n.binding_rate,
+            0.0,
+            true,
+            1e9,
+            false,
+            "s⁻¹",
+        )?;
+        c.range(
+            "nucleators.binding_range",
+            n.binding_range,
+            0.0,
+            false,
+            1.0,
+            false,
+            "µm",
+        )?;
+        c.range(
+            "nucleators.nucleation_rate",
+            n.nucleation_rate,
+            0.0,
+            true,
+            1e9,
+            false,
+            "s⁻¹",
+        )?;
+        c.range(
+            "nucleators.branch_angle",
+            n.branch_angle,
+            0.0,
+            false,
+            180.0,
+            false,
+            "degree",
+        )?;
         if n.branch_angle >= 180.0 {
-            return Err(c.fail("nucleators.branch_angle", n.branch_angle, "must be below 180"));
+            return Err(c.fail(
+                "nucleators.branch_angle",
+                n.branch_angle,
+                "must be below 180",
+            ));
         }
         c.range(
             "nucleators.angular_stiffness",
@@ -414,6 +562,36 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
             false,
             "pN·µm/rad",
         )?;
+    }
+    if let Some(n) = &s.nucleators {
+        c.range(
+            "nucleators.link_stiffness",
+            n.link_stiffness,
+            0.0,
+            false,
+            1e9,
+            false,
+            "pN/µm",
+        )?;
+        c.range(
+            "nucleators.initial_length",
+            n.initial_length,
+            0.0,
+            false,
+            10.0,
+            false,
+            "µm",
+        )?;
+        if n.initial_length < 2.0 * super::super::engine::growth::MIN_LENGTH {
+            return Err(c.fail(
+                "nucleators.initial_length",
+                n.initial_length,
+                &format!(
+                    "must be at least {} µm",
+                    2.0 * super::super::engine::growth::MIN_LENGTH
+                ),
+            ));
+        }
     }
     warnings.extend(super::super::engine::stability::warnings(&s));
     Ok((s, warnings))

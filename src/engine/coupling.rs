@@ -1,0 +1,291 @@
+//! Linear couplings between vertices for the implicit step: steric contacts and branch
+//! junctions. Each is frozen at start-of-step positions into the form
+//!
+//! * rank one: force on vertex a = −k·(ρ + Σ_b g_b·Δx_b)·g_a, stiffness k·g_a g_bᵀ
+//!   (steric contact, angular spring);
+//! * isotropic: force on a = −k·w_a·(R + Σ_b w_b·Δx_b), stiffness k·w_a w_b·I
+//!   (zero-length spring),
+//!
+//! so the step stays a symmetric positive-definite linear solve.
+
+use crate::model::World;
+use crate::physics::{branch, steric};
+use crate::spatial::SegmentGrid;
+use nalgebra::Vector3;
+
+/// How a coupling acts; see the module docs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CouplingKind {
+    /// k·g gᵀ; `residual.x` is the scalar ρ.
+    RankOne,
+    /// k·w wᵀ ⊗ I; `grad[a].x` is the weight w_a, `residual` the vector R.
+    Isotropic,
+}
+
+/// One coupling over up to four vertices.
+#[derive(Debug, Clone, Copy)]
+pub struct Coupling {
+    pub kind: CouplingKind,
+    /// Stiffness (pN/µm, or pN·µm/rad for an angle).
+    pub k: f64,
+    /// Number of vertices used.
+    pub len: u8,
+    /// Global vertex indices.
+    pub vertex: [u32; 4],
+    /// Index (in `World::filaments`) of each vertex's filament.
+    pub filament: [u32; 4],
+    /// Gradients (rank one) or weights in `.x` (isotropic); zero for clamped vertices.
+    pub grad: [Vector3<f64>; 4],
+    /// Residual at start-of-step positions.
+    pub residual: Vector3<f64>,
+    /// A contact that pushes only (active while its linearised residual is negative).
+    pub unilateral: bool,
+    /// Currently in the solve.
+    pub active: bool,
+}
+
+impl Coupling {
+    /// Spans more than one filament (then the preconditioner does not see all of it).
+    pub fn is_cross(&self) -> bool {
+        (1..self.len as usize).any(|a| self.filament[a] != self.filament[0])
+    }
+
+    /// Linearised residual after displacements `dx` (3 per vertex, global).
+    pub fn residual_after(&self, dx: &[f64]) -> f64 {
+        let mut r = self.residual.x;
+        for a in 0..self.len as usize {
+            let v = 3 * self.vertex[a] as usize;
+            r += self.grad[a].dot(&Vector3::new(dx[v], dx[v + 1], dx[v + 2]));
+        }
+        r
+    }
+
+    /// Stiffness entry block (a, b) applied to `x` (a 3-vector).
+    #[inline]
+    pub fn block_apply(&self, a: usize, b: usize, x: &Vector3<f64>) -> Vector3<f64> {
+        match self.kind {
+            CouplingKind::RankOne => self.grad[a] * (self.k * self.grad[b].dot(x)),
+            CouplingKind::Isotropic => x * (self.k * self.grad[a].x * self.grad[b].x),
+        }
+    }
+
+    /// Entry (c, d) of the 3×3 stiffness block (a, b).
+    #[inline]
+    pub fn entry(&self, a: usize, b: usize, c: usize, d: usize) -> f64 {
+        match self.kind {
+            CouplingKind::RankOne => self.k * self.grad[a][c] * self.grad[b][d],
+            CouplingKind::Isotropic => {
+                if c == d {
+                    self.k * self.grad[a].x * self.grad[b].x
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// Force on vertex a at start-of-step positions.
+    #[inline]
+    pub fn force(&self, a: usize) -> Vector3<f64> {
+        match self.kind {
+            CouplingKind::RankOne => self.grad[a] * (-self.k * self.residual.x),
+            CouplingKind::Isotropic => self.residual * (-self.k * self.grad[a].x),
+        }
+    }
+}
+
+/// Steric settings of a step.
+#[derive(Debug, Clone, Copy)]
+pub struct StericConstants {
+    /// K_steric (pN/µm).
+    pub stiffness: f64,
+    /// Contact distance 2r (µm).
+    pub contact: f64,
+    /// Pairs closer than `contact + margin` at the start of a step are candidate contacts.
+    pub margin: f64,
+}
+
+/// Scratch for the contact search.
+#[derive(Debug, Clone, Default)]
+pub struct ContactSearch {
+    grid: SegmentGrid,
+    midpoints: Vec<Vector3<f64>>,
+    segment_vertex: Vec<u32>,
+    segment_filament: Vec<u32>,
+    segment_local: Vec<u32>,
+    /// Per filament: (mother index, mother segment of the junction) for daughters.
+    junction: Vec<Option<(u32, u32)>>,
+}
+
+/// Branch settings of a step.
+#[derive(Debug, Clone, Copy)]
+pub struct BranchConstants {
+    /// Zero-length spring stiffness (pN/µm).
+    pub link_stiffness: f64,
+    /// Angular stiffness (pN·µm/rad).
+    pub angular_stiffness: f64,
+    /// Rest angle (rad).
+    pub angle: f64,
+}
+
+/// Segment of the mother holding arc length `s`, and the fraction along it.
+pub fn junction_segment(mother_len: f64, vertices: u32, s: f64) -> (u32, f64) {
+    let b = mother_len / (vertices - 1) as f64;
+    let s = s.clamp(0.0, mother_len);
+    let j = ((s / b).floor() as u32).min(vertices - 2);
+    (j, ((s - j as f64 * b) / b).clamp(0.0, 1.0))
+}
+
+impl ContactSearch {
+    /// Appends to `out` the candidate steric contacts among the segments of `world` (pairs of
+    /// different filaments closer than 2r + margin; a daughter's first segment and the mother
+    /// segments next to its junction are excluded). `pinned(v)` tells clamped vertices.
+    pub fn steric_couplings(
+        &mut self,
+        world: &World,
+        c: &StericConstants,
+        pinned: &[bool],
+        out: &mut Vec<Coupling>,
+    ) {
+        self.midpoints.clear();
+        self.segment_vertex.clear();
+        self.segment_filament.clear();
+        self.segment_local.clear();
+        let mut longest: f64 = 0.0;
+        for (fi, f) in world.filaments.iter().enumerate() {
+            let r = f.range();
+            for k in 0..(f.vertex_count - 1) as usize {
+                let (p, q) = (
+                    &world.positions[r.start + k],
+                    &world.positions[r.start + k + 1],
+                );
+                self.midpoints.push((p + q) * 0.5);
+                self.segment_vertex.push((r.start + k) as u32);
+                self.segment_filament.push(fi as u32);
+                self.segment_local.push(k as u32);
+            }
+            longest = longest.max(f.segment_length());
+        }
+        self.junction.clear();
+        for f in &world.filaments {
+            self.junction.push(f.branch.and_then(|l| {
+                let mi = world.filament_index(l.mother)?;
+                let m = &world.filaments[mi];
+                Some((
+                    mi as u32,
+                    junction_segment(m.length, m.vertex_count, l.arclength).0,
+                ))
+            }));
+        }
+        let reach = c.contact + c.margin;
+        let cell = longest + reach;
+        self.grid.build(&self.midpoints, cell);
+        let pos = &world.positions;
+        let (sv, sf, sl, junction) = (
+            &self.segment_vertex,
+            &self.segment_filament,
+            &self.segment_local,
+            &self.junction,
+        );
+        let excluded = |fa: u32, la: u32, fb: u32, lb: u32| -> bool {
+            if la == 0 {
+                if let Some((m, j)) = junction[fa as usize] {
+                    if m == fb && lb + 1 >= j && lb <= j + 1 {
+                        return true;
+                    }
+                }
+            }
+            false
+        };
+        self.grid.for_each_pair(|i, j| {
+            let (i, j) = (i as usize, j as usize);
+            if sf[i] == sf[j] {
+                return;
+            }
+            if excluded(sf[i], sl[i], sf[j], sl[j]) || excluded(sf[j], sl[j], sf[i], sl[i]) {
+                return;
+            }
+            let (a0, b0) = (sv[i] as usize, sv[j] as usize);
+            let (p0, p1, q0, q1) = (&pos[a0], &pos[a0 + 1], &pos[b0], &pos[b0 + 1]);
+            let (s, t, d2) = steric::closest_points(p0, p1, q0, q1);
+            if d2 >= reach * reach {
+                return;
+            }
+            let d = d2.sqrt();
+            let n = if d > 0.0 {
+                ((p0 + (p1 - p0) * s) - (q0 + (q1 - q0) * t)) / d
+            } else {
+                Vector3::z()
+            };
+            let w = [1.0 - s, s, -(1.0 - t), -t];
+            let verts = [a0 as u32, a0 as u32 + 1, b0 as u32, b0 as u32 + 1];
+            let grad = [0, 1, 2, 3].map(|a| {
+                if pinned[verts[a] as usize] {
+                    Vector3::zeros()
+                } else {
+                    n * w[a]
+                }
+            });
+            out.push(Coupling {
+                kind: CouplingKind::RankOne,
+                k: c.stiffness,
+                len: 4,
+                vertex: verts,
+                filament: [sf[i], sf[i], sf[j], sf[j]],
+                grad,
+                residual: Vector3::new(d - c.contact, 0.0, 0.0),
+                unilateral: true,
+                active: d < c.contact,
+            });
+        });
+    }
+}
+
+/// Appends the couplings of every branch junction (zero-length spring and angular spring).
+pub fn branch_couplings(world: &World, c: &BranchConstants, out: &mut Vec<Coupling>) {
+    let pos = &world.positions;
+    for (di, d) in world.filaments.iter().enumerate() {
+        let Some(link) = d.branch else { continue };
+        let Some(mi) = world.filament_index(link.mother) else {
+            continue;
+        };
+        let m = &world.filaments[mi];
+        let (j, u) = junction_segment(m.length, m.vertex_count, link.arclength);
+        let mj = m.first + j;
+        let d0 = d.first;
+        let anchor = pos[mj as usize] * (1.0 - u) + pos[mj as usize + 1] * u;
+        let r = pos[d0 as usize] - anchor;
+        out.push(Coupling {
+            kind: CouplingKind::Isotropic,
+            k: c.link_stiffness,
+            len: 3,
+            vertex: [d0, mj, mj + 1, 0],
+            filament: [di as u32, mi as u32, mi as u32, 0],
+            grad: [
+                Vector3::new(1.0, 0.0, 0.0),
+                Vector3::new(-(1.0 - u), 0.0, 0.0),
+                Vector3::new(-u, 0.0, 0.0),
+                Vector3::zeros(),
+            ],
+            residual: r,
+            unilateral: false,
+            active: true,
+        });
+        if c.angular_stiffness > 0.0 {
+            let (x0, x1) = (&pos[mj as usize], &pos[mj as usize + 1]);
+            let (y0, y1) = (&pos[d0 as usize], &pos[d0 as usize + 1]);
+            let (theta, g) = branch::angle_and_gradient(x0, x1, y0, y1);
+            out.push(Coupling {
+                kind: CouplingKind::RankOne,
+                k: c.angular_stiffness,
+                len: 4,
+                vertex: [mj, mj + 1, d0, d0 + 1],
+                filament: [mi as u32, mi as u32, di as u32, di as u32],
+                grad: g,
+                residual: Vector3::new(theta - c.angle, 0.0, 0.0),
+                unilateral: false,
+                active: true,
+            });
+        }
+    }
+}

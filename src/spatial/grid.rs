@@ -1,0 +1,178 @@
+//! A uniform cell list of segments binned by midpoint, rebuilt every step by a counting sort.
+//! Pairs come out in a fixed order (cell by cell, then by segment index), so everything built
+//! from them is deterministic.
+
+use nalgebra::Vector3;
+
+/// Cell list over segment midpoints.
+#[derive(Debug, Clone, Default)]
+pub struct SegmentGrid {
+    origin: Vector3<f64>,
+    cell: f64,
+    dims: [usize; 3],
+    cell_of: Vec<u32>,
+    starts: Vec<u32>,
+    sorted: Vec<u32>,
+}
+
+/// Most cells per binned item before the cell size is enlarged (bounds memory for sparse
+/// scenes).
+const MAX_CELLS_PER_ITEM: usize = 8;
+
+impl SegmentGrid {
+    /// Bins `midpoints` into cubic cells of side at least `cell` (µm).
+    pub fn build(&mut self, midpoints: &[Vector3<f64>], cell: f64) {
+        let n = midpoints.len();
+        self.cell_of.clear();
+        self.sorted.clear();
+        self.starts.clear();
+        if n == 0 {
+            self.dims = [0; 3];
+            return;
+        }
+        let mut lo = midpoints[0];
+        let mut hi = midpoints[0];
+        for p in midpoints {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        let mut size = cell;
+        let dims = loop {
+            let d = [0, 1, 2].map(|k| (((hi[k] - lo[k]) / size).floor() as usize) + 1);
+            if d[0] * d[1] * d[2] <= MAX_CELLS_PER_ITEM * n + 27 {
+                break d;
+            }
+            size *= 1.5;
+        };
+        self.origin = lo;
+        self.cell = size;
+        self.dims = dims;
+        let ncell = dims[0] * dims[1] * dims[2];
+        self.starts.resize(ncell + 1, 0);
+        for p in midpoints {
+            let c = self.cell_index(p);
+            self.cell_of.push(c as u32);
+            self.starts[c + 1] += 1;
+        }
+        for c in 0..ncell {
+            self.starts[c + 1] += self.starts[c];
+        }
+        self.sorted.resize(n, 0);
+        let mut fill: Vec<u32> = self.starts[..ncell].to_vec();
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            self.sorted[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
+        }
+    }
+
+    fn coords(&self, p: &Vector3<f64>) -> [usize; 3] {
+        [0, 1, 2].map(|k| {
+            let x = ((p[k] - self.origin[k]) / self.cell).floor();
+            (x.max(0.0) as usize).min(self.dims[k] - 1)
+        })
+    }
+
+    fn cell_index(&self, p: &Vector3<f64>) -> usize {
+        let [x, y, z] = self.coords(p);
+        (z * self.dims[1] + y) * self.dims[0] + x
+    }
+
+    /// Calls `visit(i, j)` (i < j) once for every pair of binned items in the same or adjacent
+    /// cells; every pair closer than the cell size is visited.
+    pub fn for_each_pair(&self, mut visit: impl FnMut(u32, u32)) {
+        let [nx, ny, nz] = self.dims;
+        if nx == 0 {
+            return;
+        }
+        for z in 0..nz {
+            for y in 0..ny {
+                for x in 0..nx {
+                    let c = (z * ny + y) * nx + x;
+                    let a = &self.sorted[self.starts[c] as usize..self.starts[c + 1] as usize];
+                    if a.is_empty() {
+                        continue;
+                    }
+                    // same cell
+                    for (k, &i) in a.iter().enumerate() {
+                        for &j in &a[k + 1..] {
+                            visit(i.min(j), i.max(j));
+                        }
+                    }
+                    // the 13 forward neighbours
+                    for (dx, dy, dz) in FORWARD {
+                        let (xx, yy, zz) = (x as i64 + dx, y as i64 + dy, z as i64 + dz);
+                        if xx < 0 || yy < 0 || zz < 0 {
+                            continue;
+                        }
+                        let (xx, yy, zz) = (xx as usize, yy as usize, zz as usize);
+                        if xx >= nx || yy >= ny || zz >= nz {
+                            continue;
+                        }
+                        let d = (zz * ny + yy) * nx + xx;
+                        let b = &self.sorted[self.starts[d] as usize..self.starts[d + 1] as usize];
+                        for &i in a {
+                            for &j in b {
+                                visit(i.min(j), i.max(j));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+const FORWARD: [(i64, i64, i64); 13] = [
+    (1, 0, 0),
+    (-1, 1, 0),
+    (0, 1, 0),
+    (1, 1, 0),
+    (-1, -1, 1),
+    (0, -1, 1),
+    (1, -1, 1),
+    (-1, 0, 1),
+    (0, 0, 1),
+    (1, 0, 1),
+    (-1, 1, 1),
+    (0, 1, 1),
+    (1, 1, 1),
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finds_every_close_pair() {
+        // pseudo-random points
+        let mut s = 12345u64;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let pts: Vec<Vector3<f64>> = (0..500)
+            .map(|_| Vector3::new(next(), next(), 0.3 * next()))
+            .collect();
+        let cut = 0.07;
+        let mut grid = SegmentGrid::default();
+        grid.build(&pts, cut);
+        let mut found = Vec::new();
+        grid.for_each_pair(|i, j| {
+            if (pts[i as usize] - pts[j as usize]).norm() < cut {
+                found.push((i, j));
+            }
+        });
+        found.sort();
+        let mut brute = Vec::new();
+        for i in 0..pts.len() {
+            for j in i + 1..pts.len() {
+                if (pts[i] - pts[j]).norm() < cut {
+                    brute.push((i as u32, j as u32));
+                }
+            }
+        }
+        assert_eq!(found, brute);
+    }
+}

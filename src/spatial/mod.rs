@@ -1,0 +1,5 @@
+//! Neighbour search.
+
+pub mod grid;
+
+pub use grid::SegmentGrid;
