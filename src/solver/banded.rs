@@ -75,16 +75,21 @@ impl BandedSpd {
     /// y = A·x.
     pub fn mul(&self, x: &[f64], y: &mut [f64]) {
         let w = self.half_bandwidth;
-        y[..self.dim].fill(0.0);
-        for i in 0..self.dim {
-            let row = &self.data[i * (w + 1)..(i + 1) * (w + 1)];
-            y[i] += row[0] * x[i];
-            for d in 1..=w.min(i) {
-                let a = row[d];
-                let j = i - d;
-                y[i] += a * x[j];
-                y[j] += a * x[i];
+        let stride = w + 1;
+        let n = self.dim;
+        let (x, y) = (&x[..n], &mut y[..n]);
+        y.fill(0.0);
+        for (i, row) in self.data.chunks_exact(stride).enumerate() {
+            let xi = x[i];
+            let mut acc = row[0] * xi;
+            let reach = w.min(i);
+            // row[d] holds A[i][i − d]
+            for (d, &a) in row[1..=reach].iter().enumerate() {
+                let j = i - 1 - d;
+                acc += a * x[j];
+                y[j] += a * xi;
             }
+            y[i] += acc;
         }
     }
 
@@ -113,24 +118,30 @@ impl BandedSpd {
         Ok(())
     }
 
-    /// Solves L·Lᵀ·x = b in place, `self` being a factor from [`BandedSpd::factorize`].
+    /// Solves L·Lᵀ·x = b in place, `self` being a factor from [`BandedSpd::factorize`]. Both
+    /// sweeps read the factor row by row.
     pub fn solve_factored(&self, b: &mut [f64]) {
         let w = self.half_bandwidth;
         let stride = w + 1;
         let n = self.dim;
-        for i in 0..n {
+        let b = &mut b[..n];
+        // forward: L·y = b, row i · (y_{i−1}, y_{i−2}, …)
+        for (i, row) in self.data.chunks_exact(stride).enumerate() {
+            let reach = w.min(i);
             let mut s = b[i];
-            for k in i.saturating_sub(w)..i {
-                s -= self.data[i * stride + (i - k)] * b[k];
+            for (d, &l) in row[1..=reach].iter().enumerate() {
+                s -= l * b[i - 1 - d];
             }
-            b[i] = s / self.data[i * stride];
+            b[i] = s / row[0];
         }
-        for i in (0..n).rev() {
-            let mut s = b[i];
-            for r in i + 1..(i + w + 1).min(n) {
-                s -= self.data[r * stride + (r - i)] * b[r];
+        // backward: Lᵀ·x = y; once x_i is known, remove it from the rows above
+        for (i, row) in self.data.chunks_exact(stride).enumerate().rev() {
+            let xi = b[i] / row[0];
+            b[i] = xi;
+            let reach = w.min(i);
+            for (d, &l) in row[1..=reach].iter().enumerate() {
+                b[i - 1 - d] -= l * xi;
             }
-            b[i] = s / self.data[i * stride];
         }
     }
 }

@@ -1,0 +1,1 @@
+//! Validation suites against the closed forms of REFERENCE.md (see the modules).
