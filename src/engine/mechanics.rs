@@ -9,8 +9,10 @@
 //! (with the parts of couplings that fall inside it) is factorised by banded Cholesky; when no
 //! coupling crosses filaments that is the exact solve, otherwise it preconditions a conjugate
 //! gradient on the whole system. Contacts (walls and steric) are chosen from the end-of-step
-//! positions: solve, see which are touching, re-solve if that set changed (at most
-//! `solver.contact_iterations` solves).
+//! positions: those touching at the start of the step are in the first solve; any other found
+//! penetrated at the end of a solve joins, and the step is solved again (at most
+//! `solver.contact_iterations` solves). Contacts join but do not leave within a step, so the
+//! iteration is monotone and cannot chatter.
 
 use super::coupling::Coupling;
 use crate::physics::confinement::Walls;
@@ -286,20 +288,27 @@ impl Mechanics {
                 positions[i] = self.start[i]
                     + Vector3::new(self.dx[3 * i], self.dx[3 * i + 1], self.dx[3 * i + 2]);
             }
-            // contact consistency
+            // contact consistency: a wall or steric contact penetrated at the end of the step
+            // joins the solve; contacts only join within a step (never leave), so the loop
+            // terminates and never chatters
             let mut changed = false;
             if let Some(w) = &c.walls {
                 self.new_mask.clear();
                 self.new_mask.extend(positions.iter().map(|p| w.mask(p)));
+                for (new, old) in self.new_mask.iter_mut().zip(&self.mask) {
+                    *new |= *old;
+                }
                 if self.new_mask != self.mask {
                     changed = true;
                     std::mem::swap(&mut self.mask, &mut self.new_mask);
                 }
             }
-            for cp in couplings.iter_mut().filter(|cp| cp.unilateral) {
-                let now = cp.residual_after(&self.dx) < 0.0;
-                if now != cp.active {
-                    cp.active = now;
+            for cp in couplings
+                .iter_mut()
+                .filter(|cp| cp.unilateral && !cp.active)
+            {
+                if cp.residual_after(&self.dx) < 0.0 {
+                    cp.active = true;
                     changed = true;
                 }
             }
