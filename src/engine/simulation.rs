@@ -2,10 +2,13 @@
 
 use super::growth::{next_vertex_count, resample, MIN_LENGTH};
 use super::lid::LidControl;
-use super::mechanics::{step_filament, FilamentScratch, FilamentStep, StepConstants};
+use super::mechanics::{
+    step_filament, FilamentScratch, FilamentStep, StepConstants, LENGTH_TOLERANCE,
+};
 use crate::error::NumericsError;
 use crate::model::{Filament, World};
 use crate::physics::confinement::Walls;
+use crate::physics::constraints::{restore_lengths, ConstraintWorkspace};
 use crate::physics::{drag, ratchet};
 use crate::scene::Scene;
 use nalgebra::Vector3;
@@ -87,6 +90,7 @@ pub struct Simulation {
     lid: Option<LidControl>,
     scratch: Vec<FilamentScratch>,
     spare: Vec<Vector3<f64>>,
+    constraints: ConstraintWorkspace,
     pool: Option<rayon::ThreadPool>,
     last: StepReport,
     counters: Counters,
@@ -145,6 +149,7 @@ impl Simulation {
             lid,
             scratch: Vec::new(),
             spare: Vec::new(),
+            constraints: ConstraintWorkspace::default(),
             pool,
             last: StepReport::default(),
             counters: Counters::default(),
@@ -361,7 +366,19 @@ impl Simulation {
                 continue;
             }
             let count = next_vertex_count(f.vertex_count, new_len, ds);
+            let start = spare.len();
             resample(pos, f.length, new_len, count, f.anchor, &mut spare);
+            // Interpolating along a bent chain puts the new vertices closer than their arc
+            // spacing (chords cut corners); put every segment back at new_len/(count − 1) so
+            // the state keeps the invariant of `Filament` (and the contour keeps its length).
+            restore_lengths(
+                &mut spare[start..],
+                new_len / (count - 1) as f64,
+                f.fixed_vertices(),
+                LENGTH_TOLERANCE,
+                20,
+                &mut self.constraints,
+            );
             f.length = new_len;
             f.vertex_count = count;
             kept.push(f);
