@@ -139,6 +139,9 @@ fn check_table(
             }
             _ if !compatible(expected, v, &key) => {
                 let want = match expected {
+                    toml::Value::Array(a) if matches!(a.first(), Some(toml::Value::Table(_))) => {
+                        format!("an array of tables ([[{key}]] entries)")
+                    }
                     toml::Value::Array(a) => format!("an array of {} numbers", a.len()),
                     e => kind(e).to_string(),
                 };
@@ -401,9 +404,13 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
         c.range("nucleators.binding_rate", n.binding_rate, 0.0, true, 1e9, false, "s⁻¹")?;
         c.range("nucleators.binding_range", n.binding_range, 0.0, false, 1.0, false, "µm")?;
         c.range("nucleators.nucleation_rate", n.nucleation_rate, 0.0, true, 1e9, false, "s⁻¹")?;
-        c.range("nucleators.branch_angle", n.branch_angle, 0.0, false, 180.0, false, "degree")?;
-        if n.branch_angle >= 180.0 {
-            return Err(c.fail("nucleators.branch_angle", n.branch_angle, "must be below 180"));
+        // open at both ends: 180° would make the daughter grow back along its mother
+        if !(n.branch_angle > 0.0 && n.branch_angle < 180.0) {
+            return Err(c.fail(
+                "nucleators.branch_angle",
+                n.branch_angle,
+                "must lie in (0, 180) degree",
+            ));
         }
         c.range(
             "nucleators.angular_stiffness",
