@@ -5,11 +5,14 @@ use super::coupling::{
 };
 use super::growth::{next_vertex_count, resample, MIN_LENGTH};
 use super::lid::LidControl;
-use super::mechanics::{FilamentInput, Mechanics, MechanicsOutcome, StepConstants};
+use super::mechanics::{
+    FilamentInput, Mechanics, MechanicsOutcome, StepConstants, LENGTH_TOLERANCE,
+};
 use super::nucleation::{self, BottomSegments};
 use crate::error::NumericsError;
 use crate::model::{Filament, World};
 use crate::physics::confinement::Walls;
+use crate::physics::constraints::{restore_lengths, ConstraintWorkspace};
 use crate::physics::{drag, ratchet};
 use crate::scene::Scene;
 use crate::solver::cg::CgParams;
@@ -107,6 +110,7 @@ pub struct Simulation {
     bottom: BottomSegments,
     tip_contact: Vec<Vector3<f64>>,
     spare: Vec<Vector3<f64>>,
+    constraints: ConstraintWorkspace,
     pool: Option<rayon::ThreadPool>,
     last: StepReport,
     counters: Counters,
@@ -186,6 +190,7 @@ impl Simulation {
             bottom: BottomSegments::default(),
             tip_contact: Vec::new(),
             spare: Vec::new(),
+            constraints: ConstraintWorkspace::default(),
             pool,
             last: StepReport::default(),
             counters: Counters::default(),
@@ -450,7 +455,19 @@ impl Simulation {
                 continue;
             }
             let count = next_vertex_count(f.vertex_count, new_len, ds);
+            let start = spare.len();
             resample(pos, f.length, new_len, count, f.anchor, &mut spare);
+            // Interpolating along a bent chain puts the new vertices closer than their arc
+            // spacing (chords cut corners); put every segment back at new_len/(count − 1) so
+            // the state keeps the invariant of `Filament` (and the contour keeps its length).
+            restore_lengths(
+                &mut spare[start..],
+                new_len / (count - 1) as f64,
+                f.fixed_vertices(),
+                LENGTH_TOLERANCE,
+                20,
+                &mut self.constraints,
+            );
             f.length = new_len;
             f.vertex_count = count;
             kept.push(f);

@@ -139,6 +139,9 @@ fn check_table(
             }
             _ if !compatible(expected, v, &key) => {
                 let want = match expected {
+                    toml::Value::Array(a) if matches!(a.first(), Some(toml::Value::Table(_))) => {
+                        format!("an array of tables ([[{key}]] entries)")
+                    }
                     toml::Value::Array(a) => format!("an array of {} numbers", a.len()),
                     e => kind(e).to_string(),
                 };
@@ -537,20 +540,12 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
             false,
             "s⁻¹",
         )?;
-        c.range(
-            "nucleators.branch_angle",
-            n.branch_angle,
-            0.0,
-            false,
-            180.0,
-            false,
-            "degree",
-        )?;
-        if n.branch_angle >= 180.0 {
+        // open at both ends: 180° would make the daughter grow back along its mother
+        if !(n.branch_angle > 0.0 && n.branch_angle < 180.0) {
             return Err(c.fail(
                 "nucleators.branch_angle",
                 n.branch_angle,
-                "must be below 180",
+                "must lie in (0, 180) degree",
             ));
         }
         c.range(
