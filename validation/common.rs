@@ -1,0 +1,34 @@
+//! Helpers shared by the validation suites: scenes from TOML text, and small statistics.
+
+#![allow(dead_code)]
+
+use actinet::engine::Simulation;
+use actinet::scene::Scene;
+
+/// Parses and validates a scene written inline in a test; panics with the error otherwise.
+pub fn scene(toml: &str) -> Scene {
+    match Scene::from_toml_str(toml, "validation scene") {
+        Ok((s, _warnings)) => s,
+        Err(e) => panic!("invalid validation scene: {e}\n{toml}"),
+    }
+}
+
+/// A simulation of the scene written inline.
+pub fn sim(toml: &str) -> Simulation {
+    Simulation::new(scene(toml))
+}
+
+/// Advances `n` steps, panicking on a numerical failure.
+pub fn run(sim: &mut Simulation, n: usize) {
+    for _ in 0..n {
+        sim.step().expect("numerics");
+    }
+}
+
+/// Mean and standard error of the mean of independent samples.
+pub fn mean_se(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let m = x.iter().sum::<f64>() / n;
+    let var = x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (n - 1.0);
+    (m, (var / n).sqrt())
+}

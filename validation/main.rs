@@ -1,0 +1,12 @@
+//! Validation suites: each test checks the simulator against a closed form of
+//! `REFERENCE.md` (section named in the module docs), with fixed seeds and a tolerance
+//! derived from the stated confidence.
+//!
+//! Run with `cargo test --release --test validation`.
+
+mod common;
+
+mod bending;
+mod drag;
+mod lid;
+mod ratchet;
