@@ -177,6 +177,7 @@ fn run_writes_every_file_of_scene_md() {
         );
     }
     let n = column(&header, "filaments");
+    let branched = column(&header, "nucleators_branched");
     for r in &rows {
         for cell in r {
             let x: f64 = cell
@@ -184,8 +185,12 @@ fn run_writes_every_file_of_scene_md() {
                 .unwrap_or_else(|_| panic!("not a number: {cell:?}"));
             assert!(x.is_finite(), "non-finite value in {r:?}");
         }
-        assert_eq!(r[n], "5", "piston.toml starts with 5 filaments: {r:?}");
+        // no filament is removed at infinite stall force: N = N0 + N_AA (REFERENCE §2g)
+        let (nf, naa): (u64, u64) = (r[n].parse().unwrap(), r[branched].parse().unwrap());
+        assert_eq!(nf, 5 + naa, "N = 5 + N_AA: {r:?}");
     }
+    assert_eq!(rows[0][n], "5", "piston.toml starts with 5 filaments");
+    let filaments_at: Vec<usize> = rows.iter().map(|r| r[n].parse().unwrap()).collect();
 
     // positions.csv: its header, every vertex of every filament at every sample
     let (header, rows) = csv(&out_dir.join("positions.csv"));
@@ -201,10 +206,20 @@ fn run_writes_every_file_of_scene_md() {
         "positions.csv samples: {:?}",
         per_time.keys()
     );
-    // 5 filaments of ℓm = 0.3 µm at 0.03 µm segmentation: 11 vertices each, capped
-    assert!(per_time.values().all(|&c| c == 55), "{per_time:?}");
-    let vertex0 = rows.iter().filter(|r| r[2] == "0").count();
-    assert_eq!(vertex0, 5 * samples);
+    // at t = 0: 5 filaments of ℓm = 0.3 µm at 0.03 µm segmentation, 11 vertices each
+    assert_eq!(per_time.get("0"), Some(&55), "{per_time:?}");
+    // one vertex 0 (minus end) per filament per sample, as many as timeseries.csv counts
+    let mut minus_ends = std::collections::BTreeMap::<String, usize>::new();
+    for r in rows.iter().filter(|r| r[2] == "0") {
+        *minus_ends.entry(r[0].clone()).or_default() += 1;
+    }
+    for (k, &time) in times.iter().enumerate() {
+        assert_eq!(
+            minus_ends.get(&time.to_string()).copied(),
+            Some(filaments_at[k]),
+            "minus ends at t = {time}"
+        );
+    }
 
     // summary.json: wall time, steps, final counts, warnings
     let summary = std::fs::read_to_string(out_dir.join("summary.json")).unwrap();
@@ -213,7 +228,7 @@ fn run_writes_every_file_of_scene_md() {
         "\"steps\": 100",
         "\"final_state\"",
         "\"warnings\"",
-        "\"filaments\": 5",
+        &format!("\"filaments\": {}", filaments_at[filaments_at.len() - 1]),
     ] {
         assert!(
             summary.contains(key),
