@@ -10,8 +10,7 @@
 //! nucleators appear at uniform positions on the disk (from the creation stream); they act from
 //! the next step on.
 
-use crate::model::filament::vertices_for;
-use crate::model::{BranchLink, Filament, Nucleator, NucleatorState, World};
+use crate::model::{BranchLink, Nucleator, NucleatorState, World};
 use crate::rng::{self, Purpose};
 use crate::scene::{Nucleators, Scene};
 use nalgebra::Vector3;
@@ -229,30 +228,12 @@ fn add_daughter(
     let e2 = t.cross(&e1);
     let theta = np.branch_angle.to_radians();
     let dir = t * libm::cos(theta) + (e1 * libm::cos(phi) + e2 * libm::sin(phi)) * libm::sin(theta);
-    let mother_id = m.id;
+    let branch = BranchLink {
+        mother: m.id,
+        arclength,
+    };
     let length = np.initial_length.min(scene.filament.max_length);
-    let n = vertices_for(length, scene.filament.segmentation);
-    let seg = length / (n - 1) as f64;
-    let id = world.next_filament_id;
-    world.next_filament_id += 1;
-    let first = world.positions.len() as u32;
-    for k in 0..n {
-        world.positions.push(root + dir * (seg * k as f64));
-    }
-    world.filaments.push(Filament {
-        id,
-        first,
-        vertex_count: n,
-        length,
-        anchor: None,
-        capped: length >= scene.filament.max_length,
-        birth_time: time,
-        branch: Some(BranchLink {
-            mother: mother_id,
-            arclength,
-        }),
-        noise: rng::stream(scene.run.seed.0, Purpose::Thermal, id),
-    });
+    super::setup::add_straight_filament(world, scene, root, dir, length, None, Some(branch), time);
 }
 
 fn create_nucleators(world: &mut World, scene: &Scene, np: &Nucleators, radius: f64) {

@@ -2,7 +2,7 @@
 //! `filament.initial_count` filaments of length ℓ_m at random in the piston.
 
 use crate::model::filament::vertices_for;
-use crate::model::{Filament, World};
+use crate::model::{BranchLink, Filament, World};
 use crate::rng::{self, Purpose};
 use crate::scene::Scene;
 use nalgebra::Vector3;
@@ -26,14 +26,8 @@ pub fn initial_world(scene: &Scene) -> World {
     for f in &scene.filaments {
         let dir = Vector3::from(f.direction).normalize();
         let start = Vector3::from(f.minus_end);
-        add_straight(
-            &mut world,
-            scene,
-            start,
-            dir,
-            f.length,
-            f.anchored.then_some(dir),
-        );
+        let anchor = f.anchored.then_some(dir);
+        add_straight_filament(&mut world, scene, start, dir, f.length, anchor, None, 0.0);
     }
     if let Some(p) = &scene.piston {
         let mut r = rng::stream(seed, Purpose::Placement, 0);
@@ -41,20 +35,24 @@ pub fn initial_world(scene: &Scene) -> World {
         let h = p.initial_height;
         for _ in 0..scene.filament.initial_count {
             let (start, dir) = place_one(&mut r, p.radius, h, len, scene.filament.radius);
-            add_straight(&mut world, scene, start, dir, len, None);
+            add_straight_filament(&mut world, scene, start, dir, len, None, None, 0.0);
         }
     }
     world
 }
 
-fn add_straight(
+/// Appends a straight filament from `start` along the unit vector `dir` at the scene's
+/// segmentation; returns its id. Its thermal stream is `(Thermal, id)`.
+pub fn add_straight_filament(
     world: &mut World,
     scene: &Scene,
     start: Vector3<f64>,
     dir: Vector3<f64>,
     length: f64,
     anchor: Option<Vector3<f64>>,
-) {
+    branch: Option<BranchLink>,
+    birth_time: f64,
+) -> u64 {
     let n = vertices_for(length, scene.filament.segmentation);
     let b = length / (n - 1) as f64;
     let id = world.next_filament_id;
@@ -70,10 +68,11 @@ fn add_straight(
         length,
         anchor,
         capped: length >= scene.filament.max_length,
-        birth_time: 0.0,
-        branch: None,
+        birth_time,
+        branch,
         noise: rng::stream(scene.run.seed.0, Purpose::Thermal, id),
     });
+    id
 }
 
 /// A straight filament of length `len` with both ends inside the cylinder (radius `radius`,

@@ -65,14 +65,8 @@ impl TimeseriesWriter {
     }
 
     /// Flushes to disk, reporting any write error.
-    pub fn finish(mut self) -> Result<(), RunError> {
-        self.out
-            .flush()
-            .map_err(|e| RunError::output(&self.path, e))?;
-        self.out
-            .get_ref()
-            .sync_all()
-            .map_err(|e| RunError::output(&self.path, e))
+    pub fn finish(self) -> Result<(), RunError> {
+        flush_and_sync(self.out, &self.path)
     }
 }
 
@@ -107,13 +101,15 @@ impl PositionsWriter {
     }
 
     /// Flushes to disk, reporting any write error.
-    pub fn finish(mut self) -> Result<(), RunError> {
-        self.out
-            .flush()
-            .map_err(|e| RunError::output(&self.path, e))?;
-        self.out
-            .get_ref()
-            .sync_all()
-            .map_err(|e| RunError::output(&self.path, e))
+    pub fn finish(self) -> Result<(), RunError> {
+        flush_and_sync(self.out, &self.path)
     }
+}
+
+/// Flushes a buffered file and syncs it to disk, naming the file in any error.
+fn flush_and_sync(mut out: BufWriter<File>, path: &Path) -> Result<(), RunError> {
+    out.flush().map_err(|e| RunError::output(path, e))?;
+    out.get_ref()
+        .sync_all()
+        .map_err(|e| RunError::output(path, e))
 }
