@@ -93,17 +93,40 @@ struct Block {
     tree: Option<TreeLink>,
 }
 
-/// The coupling of a daughter's first two vertices with its mother's vertices j, j+1, for the
-/// exact elimination of the branch forest (daughters always have larger indices than mothers).
+/// The coupling of a filament with its parent in the spanning forest of couplings (branch
+/// junctions first, then steric contacts that close no cycle), eliminated exactly by the
+/// preconditioner. Both sides of such a coupling are two consecutive vertices.
 #[derive(Debug, Clone, Default)]
 struct TreeLink {
-    mother: u32,
-    /// First coordinate of mother vertex j within the mother's block.
-    mother_offset: usize,
-    /// C[r][p]: daughter coordinate r (< 6) against mother coordinate p (< 6).
+    parent: u32,
+    /// First coordinate of the parent's coupled pair within the parent's block.
+    parent_offset: usize,
+    /// First coordinate of this filament's coupled pair within its block.
+    child_offset: usize,
+    /// C[r][p]: child coordinate r (< 6) against parent coordinate p (< 6).
     c: [[f64; 6]; 6],
-    /// W = A'_d⁻¹·C, 3n × 6, column-major.
+    /// W = A'⁻¹·C, 3n × 6, column-major.
     w: Vec<f64>,
+}
+
+/// A tree edge under construction: filaments (a, b), the first local vertex of each side's
+/// pair, and the couplings it gathers.
+#[derive(Debug, Clone)]
+struct TreeEdge {
+    a: u32,
+    b: u32,
+    window_a: u32,
+    window_b: u32,
+    couplings: Vec<u32>,
+}
+
+/// Disjoint sets over filament indices (path halving, union by index: deterministic).
+fn find(parent: &mut [u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        parent[x as usize] = parent[parent[x as usize] as usize];
+        x = parent[x as usize];
+    }
+    x
 }
 
 /// Scratch of the mechanics stage, reused from step to step.
@@ -124,6 +147,10 @@ pub struct Mechanics {
     fill: Vec<u32>,
     cross: Vec<u32>,
     cg: CgWorkspace,
+    /// Elimination order of the forest preconditioner: children before parents.
+    order: Vec<u32>,
+    /// Cross couplings the forest does not hold (they close cycles): left to CG.
+    loose: u32,
 }
 
 /// The filaments a coupling touches, each once, in vertex order.
@@ -173,6 +200,35 @@ impl Mechanics {
     /// Displacements of the last solve (3 per vertex).
     pub fn displacements(&self) -> &[f64] {
         &self.dx
+    }
+
+    /// ‖b − A·Δx‖₂/‖b‖₂ of the last solve with the full operator (a check of the solver).
+    pub fn true_relative_residual(&self, couplings: &[Coupling]) -> f64 {
+        let mut ax = vec![0.0; self.dx.len()];
+        apply_system(
+            &self.blocks,
+            &self.cross,
+            couplings,
+            &self.dx,
+            &mut ax,
+            None,
+        );
+        let r2: f64 = ax
+            .iter()
+            .zip(&self.rhs)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum();
+        let b2: f64 = self.rhs.iter().map(|b| b * b).sum();
+        if b2 == 0.0 {
+            0.0
+        } else {
+            (r2 / b2).sqrt()
+        }
+    }
+
+    /// Cross-filament couplings left to the conjugate gradient in the last solve.
+    pub fn loose_couplings(&self) -> u32 {
+        self.loose
     }
 
     /// The vertices clamped in place this step (valid after [`Mechanics::prepare`]).
@@ -263,19 +319,15 @@ impl Mechanics {
                 out.not_positive_definite = Some(bad);
                 return out;
             }
-            // preconditioner solve (exact unless steric couplings cross filaments), then CG on
-            // the coupled system; a re-solve after a contact change starts from the last
-            // solution, which differs only near the changed contacts
-            let has_steric_cross = self
-                .cross
-                .iter()
-                .any(|&ci| couplings[ci as usize].unilateral);
-            if solve == 0 || !has_steric_cross {
+            // preconditioner solve (exact unless some coupling closes a cycle between
+            // filaments), then CG on the coupled system; a re-solve after a contact change
+            // starts from the last solution, which differs only near the changed contacts
+            if solve == 0 || self.loose == 0 {
                 self.dx.clear();
                 self.dx.extend_from_slice(&self.rhs);
                 self.block_solve_in_place(pool);
             }
-            if !self.cross.is_empty() {
+            if self.loose > 0 {
                 let info = self.conjugate_gradient(couplings, c, pool);
                 out.cg_iterations += info.iterations;
                 out.cg_residual = info.relative_residual;
@@ -458,52 +510,151 @@ impl Mechanics {
         self.factor_forest(couplings)
     }
 
-    /// Factorises the blocks with the branch forest eliminated exactly: from the last filament
-    /// to the first, each daughter's block is factorised and its Schur complement C·A'⁻¹·Cᵀ
-    /// subtracted from its mother's block (within the band: vertices j and j+1).
-    fn factor_forest(&mut self, couplings: &[Coupling]) -> Option<u32> {
+    /// Builds the spanning forest of cross-filament couplings (branch junctions first, then
+    /// steric contacts, each in list order; a coupling joining two filaments already connected
+    /// stays with the conjugate gradient), and the elimination order: children before parents.
+    fn build_forest(&mut self, couplings: &[Coupling]) {
+        let nf = self.blocks.len();
         for blk in &mut self.blocks {
             blk.tree = None;
         }
-        for &ci in &self.cross {
+        let mut uf: Vec<u32> = (0..nf as u32).collect();
+        let mut edges: Vec<TreeEdge> = Vec::new();
+        let mut edge_of = std::collections::BTreeMap::<(u32, u32), usize>::new();
+        self.loose = 0;
+        let pass = |unilateral: bool| {
+            self.cross
+                .iter()
+                .copied()
+                .filter(move |&ci| couplings[ci as usize].unilateral == unilateral)
+        };
+        let order: Vec<u32> = pass(false).chain(pass(true)).collect();
+        for ci in order {
             let cp = &couplings[ci as usize];
-            if cp.unilateral {
+            let len = cp.len as usize;
+            let a = *cp.filament[..len].iter().min().unwrap();
+            let b = *cp.filament[..len].iter().max().unwrap();
+            let window = |f: u32| {
+                let first = self.blocks[f as usize].first;
+                let locals = (0..len)
+                    .filter(|&k| cp.filament[k] == f)
+                    .map(|k| (cp.vertex[k] as usize - first) as u32);
+                let (lo, hi) = locals.fold((u32::MAX, 0), |(lo, hi), v| (lo.min(v), hi.max(v)));
+                (lo, hi - lo)
+            };
+            let ((wa, spread_a), (wb, spread_b)) = (window(a), window(b));
+            let fits = spread_a <= 1
+                && spread_b <= 1
+                && (0..len).all(|k| cp.filament[k] == a || cp.filament[k] == b);
+            let (ra, rb) = (find(&mut uf, a), find(&mut uf, b));
+            if fits && ra != rb {
+                uf[ra.max(rb) as usize] = ra.min(rb);
+                edge_of.insert((a, b), edges.len());
+                edges.push(TreeEdge {
+                    a,
+                    b,
+                    window_a: wa,
+                    window_b: wb,
+                    couplings: vec![ci],
+                });
+            } else if let Some(&e) = edge_of
+                .get(&(a, b))
+                .filter(|&&e| fits && edges[e].window_a == wa && edges[e].window_b == wb)
+            {
+                edges[e].couplings.push(ci);
+            } else {
+                self.loose += 1;
+            }
+        }
+        // orient: breadth-first from the smallest filament of each component
+        let mut adj_start = vec![0u32; nf + 1];
+        for e in &edges {
+            adj_start[e.a as usize + 1] += 1;
+            adj_start[e.b as usize + 1] += 1;
+        }
+        for f in 0..nf {
+            adj_start[f + 1] += adj_start[f];
+        }
+        let mut adj = vec![0u32; adj_start[nf] as usize];
+        let mut fill = adj_start[..nf].to_vec();
+        for (k, e) in edges.iter().enumerate() {
+            for f in [e.a, e.b] {
+                adj[fill[f as usize] as usize] = k as u32;
+                fill[f as usize] += 1;
+            }
+        }
+        let mut seen = vec![false; nf];
+        self.order.clear();
+        for root in 0..nf {
+            if seen[root] || adj_start[root] == adj_start[root + 1] {
                 continue;
             }
-            // daughter = the filament of larger index
-            let len = cp.len as usize;
-            let d = *cp.filament[..len].iter().max().unwrap();
-            let m = *cp.filament[..len].iter().min().unwrap();
-            let (dfirst, mfirst) = (self.blocks[d as usize].first, self.blocks[m as usize].first);
-            let mj = cp.filament[..len]
-                .iter()
-                .zip(&cp.vertex[..len])
-                .filter(|(f, _)| **f == m)
-                .map(|(_, v)| *v as usize - mfirst)
-                .min()
-                .unwrap();
-            let blk = &mut self.blocks[d as usize];
-            let link = blk.tree.get_or_insert_with(|| TreeLink {
-                mother: m,
-                mother_offset: 3 * mj,
-                ..TreeLink::default()
-            });
-            debug_assert_eq!(link.mother_offset, 3 * mj);
-            for a in (0..len).filter(|&a| cp.filament[a] == d) {
-                let la = cp.vertex[a] as usize - dfirst;
-                for b in (0..len).filter(|&b| cp.filament[b] == m) {
-                    let lb = cp.vertex[b] as usize - mfirst - mj;
-                    for r in 0..3 {
-                        for q in 0..3 {
-                            link.c[3 * la + r][3 * lb + q] += cp.entry(a, b, r, q);
+            seen[root] = true;
+            let head = self.order.len();
+            self.order.push(root as u32);
+            let mut k = head;
+            while k < self.order.len() {
+                let f = self.order[k];
+                k += 1;
+                for &ei in &adj[adj_start[f as usize] as usize..adj_start[f as usize + 1] as usize]
+                {
+                    let e = &edges[ei as usize];
+                    let (child, wc, wp) = if e.a == f {
+                        (e.b, e.window_b, e.window_a)
+                    } else {
+                        (e.a, e.window_a, e.window_b)
+                    };
+                    if seen[child as usize] {
+                        continue;
+                    }
+                    seen[child as usize] = true;
+                    self.order.push(child);
+                    let (cfirst, pfirst) = (
+                        self.blocks[child as usize].first,
+                        self.blocks[f as usize].first,
+                    );
+                    let mut link = TreeLink {
+                        parent: f,
+                        parent_offset: 3 * wp as usize,
+                        child_offset: 3 * wc as usize,
+                        ..TreeLink::default()
+                    };
+                    for &ci in &e.couplings {
+                        let cp = &couplings[ci as usize];
+                        let len = cp.len as usize;
+                        for x in (0..len).filter(|&x| cp.filament[x] == child) {
+                            let lx = cp.vertex[x] as usize - cfirst - wc as usize;
+                            for y in (0..len).filter(|&y| cp.filament[y] == f) {
+                                let ly = cp.vertex[y] as usize - pfirst - wp as usize;
+                                for r in 0..3 {
+                                    for q in 0..3 {
+                                        link.c[3 * lx + r][3 * ly + q] += cp.entry(x, y, r, q);
+                                    }
+                                }
+                            }
                         }
                     }
+                    self.blocks[child as usize].tree = Some(link);
                 }
             }
         }
-        for f in (0..self.blocks.len()).rev() {
-            let (head, tail) = self.blocks.split_at_mut(f);
-            let blk = &mut tail[0];
+        // isolated filaments anywhere in the order; children before parents
+        for f in 0..nf {
+            if !seen[f] {
+                self.order.push(f as u32);
+            }
+        }
+        self.order.reverse();
+    }
+
+    /// Factorises the blocks with the coupling forest eliminated exactly: in elimination order,
+    /// each block is factorised and a child's Schur complement C·A'⁻¹·Cᵀ is subtracted from its
+    /// parent's block (within the band: two consecutive vertices).
+    fn factor_forest(&mut self, couplings: &[Coupling]) -> Option<u32> {
+        self.build_forest(couplings);
+        for &f in &self.order {
+            let f = f as usize;
+            let blk = &mut self.blocks[f];
             if blk.factor.factorize().is_err() {
                 return Some(f as u32);
             }
@@ -511,24 +662,31 @@ impl Mechanics {
                 continue;
             };
             let dim = 3 * blk.n;
+            let co = link.child_offset;
             link.w.clear();
             link.w.resize(6 * dim, 0.0);
             for q in 0..6 {
                 let col = &mut link.w[q * dim..(q + 1) * dim];
-                for r in 0..6.min(dim) {
-                    col[r] = link.c[r][q];
+                for r in 0..6 {
+                    col[co + r] = link.c[r][q];
                 }
                 blk.factor.solve_factored(col);
             }
-            let mother = &mut head[link.mother as usize];
-            let off = link.mother_offset;
+            let mut schur = [[0.0; 6]; 6];
             for p in 0..6 {
                 for q in 0..=p {
                     let mut s = 0.0;
-                    for r in 0..6.min(dim) {
-                        s += link.c[r][p] * link.w[q * dim + r];
+                    for r in 0..6 {
+                        s += link.c[r][p] * link.w[q * dim + co + r];
                     }
-                    mother.factor.add(off + p, off + q, -s);
+                    schur[p][q] = s;
+                }
+            }
+            let (parent, off) = (link.parent as usize, link.parent_offset);
+            let pf = &mut self.blocks[parent].factor;
+            for p in 0..6 {
+                for q in 0..=p {
+                    pf.add(off + p, off + q, -schur[p][q]);
                 }
             }
         }
@@ -537,7 +695,7 @@ impl Mechanics {
 
     /// dx ← M⁻¹·dx (blocks and branch forest exact).
     fn block_solve_in_place(&mut self, _pool: Option<&rayon::ThreadPool>) {
-        forest_solve(&self.blocks, &mut self.dx);
+        forest_solve(&self.blocks, &self.order, &mut self.dx);
     }
 
     fn conjugate_gradient(
@@ -548,30 +706,12 @@ impl Mechanics {
     ) -> cg::CgInfo {
         let blocks = &self.blocks;
         let cross = &self.cross;
-        let apply = |x: &[f64], out: &mut [f64]| {
-            block_mul(blocks, x, out, pool);
-            for &ci in cross {
-                let cp = &couplings[ci as usize];
-                let len = cp.len as usize;
-                for a in 0..len {
-                    let va = 3 * cp.vertex[a] as usize;
-                    let mut acc = Vector3::zeros();
-                    for b in 0..len {
-                        if cp.filament[b] == cp.filament[a] {
-                            continue;
-                        }
-                        let vb = 3 * cp.vertex[b] as usize;
-                        acc += cp.block_apply(a, b, &Vector3::new(x[vb], x[vb + 1], x[vb + 2]));
-                    }
-                    out[va] += acc.x;
-                    out[va + 1] += acc.y;
-                    out[va + 2] += acc.z;
-                }
-            }
-        };
+        let order = &self.order;
+        let apply =
+            |x: &[f64], out: &mut [f64]| apply_system(blocks, cross, couplings, x, out, pool);
         let precondition = |r: &[f64], z: &mut [f64]| {
             z.copy_from_slice(r);
-            forest_solve(blocks, z);
+            forest_solve(blocks, order, z);
         };
         cg::solve(
             c.cg,
@@ -584,34 +724,66 @@ impl Mechanics {
     }
 }
 
-/// v ← M⁻¹·v for M = blocks + branch junctions: eliminate from the leaves (last filament) to
-/// the roots, then substitute back from the roots.
-fn forest_solve(blocks: &[Block], v: &mut [f64]) {
-    for blk in blocks.iter().rev() {
+/// out = A·x for the whole system: every filament block plus the cross-filament parts of the
+/// couplings listed in `cross`.
+fn apply_system(
+    blocks: &[Block],
+    cross: &[u32],
+    couplings: &[Coupling],
+    x: &[f64],
+    out: &mut [f64],
+    pool: Option<&rayon::ThreadPool>,
+) {
+    block_mul(blocks, x, out, pool);
+    for &ci in cross {
+        let cp = &couplings[ci as usize];
+        let len = cp.len as usize;
+        for a in 0..len {
+            let va = 3 * cp.vertex[a] as usize;
+            let mut acc = Vector3::zeros();
+            for b in 0..len {
+                if cp.filament[b] == cp.filament[a] {
+                    continue;
+                }
+                let vb = 3 * cp.vertex[b] as usize;
+                acc += cp.block_apply(a, b, &Vector3::new(x[vb], x[vb + 1], x[vb + 2]));
+            }
+            out[va] += acc.x;
+            out[va + 1] += acc.y;
+            out[va + 2] += acc.z;
+        }
+    }
+}
+
+/// v ← M⁻¹·v for M = blocks + forest couplings: eliminate in `order` (children before
+/// parents), then substitute back in reverse.
+fn forest_solve(blocks: &[Block], order: &[u32], v: &mut [f64]) {
+    for &f in order {
+        let blk = &blocks[f as usize];
         let (a, n) = (3 * blk.first, 3 * blk.n);
         blk.factor.solve_factored(&mut v[a..a + n]);
         if let Some(link) = &blk.tree {
-            let m = &blocks[link.mother as usize];
-            let off = 3 * m.first + link.mother_offset;
+            let off = 3 * blocks[link.parent as usize].first + link.parent_offset;
+            let co = a + link.child_offset;
             for p in 0..6 {
                 let mut s = 0.0;
-                for r in 0..6.min(n) {
-                    s += link.c[r][p] * v[a + r];
+                for r in 0..6 {
+                    s += link.c[r][p] * v[co + r];
                 }
                 v[off + p] -= s;
             }
         }
     }
-    for blk in blocks {
+    for &f in order.iter().rev() {
+        let blk = &blocks[f as usize];
         let Some(link) = &blk.tree else { continue };
         let (a, n) = (3 * blk.first, 3 * blk.n);
-        let m = &blocks[link.mother as usize];
-        let off = 3 * m.first + link.mother_offset;
-        let xm: [f64; 6] = std::array::from_fn(|p| v[off + p]);
-        for q in 0..6 {
+        let off = 3 * blocks[link.parent as usize].first + link.parent_offset;
+        let xp: [f64; 6] = std::array::from_fn(|p| v[off + p]);
+        for (q, xq) in xp.iter().enumerate() {
             let col = &link.w[q * n..(q + 1) * n];
             for r in 0..n {
-                v[a + r] -= col[r] * xm[q];
+                v[a + r] -= col[r] * xq;
             }
         }
     }

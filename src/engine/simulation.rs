@@ -529,3 +529,41 @@ pub fn steric_margin(scene: &Scene) -> f64 {
     let step = (2.0 * scene.medium.kt / gamma * scene.run.dt).sqrt();
     (3.0 * step).max(f.radius)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The forest preconditioner is an exact solve when no coupling closes a cycle, and the
+    /// conjugate gradient finishes the job otherwise: either way the last solve of every step
+    /// satisfies the full system to the solver tolerance. Checked on a small branched network
+    /// with steric contacts (seeded; covers branch, steric-tree and loose couplings).
+    #[test]
+    fn every_solve_meets_the_tolerance_with_the_full_operator() {
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/piston.toml"))
+                .unwrap();
+        let set = [
+            "piston.radius=0.2".to_string(),
+            "run.seed=11".to_string(),
+            "solver.tolerance=1e-8".to_string(),
+        ];
+        let (scene, _) = Scene::from_toml_with_overrides(&text, "piston.toml", &set).unwrap();
+        let mut sim = Simulation::new(scene);
+        let (mut with_loose, mut exact_only) = (0, 0);
+        for _ in 0..400 {
+            sim.step().unwrap();
+            let r = sim.mechanics.true_relative_residual(&sim.couplings);
+            assert!(r < 1e-7, "step {}: true residual {r:e}", sim.world.step);
+            if sim.mechanics.loose_couplings() > 0 {
+                with_loose += 1;
+            } else if sim.couplings.iter().any(|c| c.active && c.is_cross()) {
+                exact_only += 1;
+            }
+        }
+        assert!(
+            with_loose > 0 && exact_only > 0,
+            "{with_loose} {exact_only}"
+        );
+    }
+}
