@@ -1,0 +1,100 @@
+//! Shared by the benches: the bench scene of `../shared/DESIGN.md` at any filament count.
+//!
+//! `scenes/bench_N{250,1000,4000}.toml` are loaded as shipped; other counts load
+//! `scenes/bench_N1000.toml` with `filament.initial_count` overridden. The scenes declare
+//! `[steric]` (DESIGN.md's bench has it on). Set `ACTINET_BENCH_STERIC=off` to strip the section
+//! (the comparable C++ row is then "steric off"); it is also stripped, with a note, if the scene
+//! parser refuses it.
+
+#![allow(dead_code)]
+
+use actinet::scene::Scene;
+use std::path::PathBuf;
+
+/// Filament counts that have a shipped scene file.
+pub const SHIPPED: [u32; 3] = [250, 1000, 4000];
+
+/// The bench scene with `n` filaments and `run.threads = threads`, and a one-line note on how
+/// its `[steric]` section was treated.
+pub fn bench_scene(n: u32, threads: u32) -> (Scene, String) {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let file = if SHIPPED.contains(&n) {
+        root.join(format!("bench_N{n}.toml"))
+    } else {
+        root.join("bench_N1000.toml")
+    };
+    let name = file.display().to_string();
+    let text = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let overrides = vec![
+        format!("filament.initial_count={n}"),
+        format!("run.threads={threads}"),
+    ];
+    let strip = std::env::var("ACTINET_BENCH_STERIC").is_ok_and(|v| v == "off");
+    if !strip {
+        match Scene::from_toml_with_overrides(&text, &name, &overrides) {
+            Ok((scene, _)) => {
+                let note = match &scene.steric {
+                    Some(s) => format!(
+                        "[steric] stiffness = {} declared and accepted (actinet {} computes no \
+                         steric forces yet: it only enters the axial penalty)",
+                        s.stiffness,
+                        actinet::VERSION
+                    ),
+                    None => "no [steric] section".to_string(),
+                };
+                return (scene, note);
+            }
+            Err(e) if e.to_string().contains("steric") => {
+                let (scene, _) = parse_without_steric(&text, &name, &overrides);
+                return (
+                    scene,
+                    format!("[steric] refused by the parser ({e}): stripped"),
+                );
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+    let (scene, _) = parse_without_steric(&text, &name, &overrides);
+    (
+        scene,
+        "[steric] stripped (ACTINET_BENCH_STERIC=off)".to_string(),
+    )
+}
+
+fn parse_without_steric(
+    text: &str,
+    name: &str,
+    overrides: &[String],
+) -> (Scene, Vec<actinet::scene::Warning>) {
+    let mut table: toml::Table = text.parse().expect("bench scene is TOML");
+    table.remove("steric");
+    let text = toml::to_string(&table).expect("TOML serialises");
+    Scene::from_toml_with_overrides(&text, name, overrides).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Median of a non-empty slice (sorted in place).
+pub fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    }
+}
+
+/// CPU time and run-queue wait (ns) of all threads of this process so far, from
+/// `/proc/self/task/*/schedstat` (Linux; `None` elsewhere). The wait is time a thread was ready
+/// to run but another process had the core: on a shared machine it says how much of a wall
+/// time is someone else's.
+pub fn sched_ns() -> Option<(u64, u64)> {
+    let mut cpu = 0;
+    let mut wait = 0;
+    for task in std::fs::read_dir("/proc/self/task").ok()? {
+        let text = std::fs::read_to_string(task.ok()?.path().join("schedstat")).ok()?;
+        let mut fields = text.split_whitespace().map(|f| f.parse::<u64>().ok());
+        cpu += fields.next()??;
+        wait += fields.next()??;
+    }
+    Some((cpu, wait))
+}
