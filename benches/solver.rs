@@ -357,6 +357,33 @@ fn conjugate_gradient(c: &mut Criterion) {
                 info.relative_residual,
                 info.converged
             );
+            if info.converged {
+                // iterations a looser stopping rule would need (the C++ engine stops at a
+                // max-norm residual of 0.05 × the smallest Brownian displacement)
+                let counts: Vec<String> = [1e-2, 1e-3, 1e-4, 1e-5]
+                    .iter()
+                    .map(|&tolerance| {
+                        x.fill(0.0);
+                        let p = CgParams {
+                            tolerance,
+                            ..params
+                        };
+                        let i = cg::solve(
+                            p,
+                            &sys.rhs,
+                            &mut x,
+                            &mut ws,
+                            |v, out| sys.apply(v, out),
+                            |r, z| precond(&sys, r, z),
+                        );
+                        format!("{tolerance:.0e}: {}", i.iterations)
+                    })
+                    .collect();
+                println!(
+                    "cg N={n} {name}: iterations at looser tolerances: {}",
+                    counts.join(", ")
+                );
+            }
             // timing a solve that does not converge says nothing
             if !info.converged {
                 continue;
