@@ -89,8 +89,41 @@ struct Block {
     matrix: BandedSpd,
     factor: BandedSpd,
     constraints: ConstraintWorkspace,
-    /// Branch junction to the mother, eliminated exactly in the preconditioner.
+    /// Coupling to the parent in the forest eliminated exactly by the preconditioner.
     tree: Option<TreeLink>,
+    /// Some child's Schur complement lands in this block (so it is factorised after them).
+    is_parent: bool,
+    /// Factorised (and W computed) in the parallel phase.
+    factored: bool,
+}
+
+impl Block {
+    /// Neither child nor parent in the forest: solved on its own.
+    fn independent(&self) -> bool {
+        self.tree.is_none() && !self.is_parent
+    }
+
+    /// Factorises the (updated) block and, for a child, computes W = A'⁻¹·C.
+    fn factor_own(&mut self) -> bool {
+        if self.factor.factorize().is_err() {
+            return false;
+        }
+        let dim = 3 * self.n;
+        if let Some(link) = self.tree.as_mut() {
+            let co = link.child_offset;
+            link.w.clear();
+            link.w.resize(6 * dim, 0.0);
+            for q in 0..6 {
+                let col = &mut link.w[q * dim..(q + 1) * dim];
+                for r in 0..6 {
+                    col[co + r] = link.c[r][q];
+                }
+                self.factor.solve_factored(col);
+            }
+        }
+        self.factored = true;
+        true
+    }
 }
 
 /// The coupling of a filament with its parent in the spanning forest of couplings (branch
@@ -441,6 +474,7 @@ impl Mechanics {
         pool: Option<&rayon::ThreadPool>,
     ) -> Option<u32> {
         let nv = positions.len();
+        self.build_forest(couplings);
         self.rhs.clear();
         self.rhs.resize(3 * nv, 0.0);
         let counts: Vec<usize> = self.blocks.iter().map(|b| 3 * b.n).collect();
@@ -448,7 +482,7 @@ impl Mechanics {
         let (start, forces, noise, mask) = (&self.start, &self.forces, &self.noise, &self.mask);
         let (cstart, cindex) = (&self.coupling_start, &self.coupling_index);
         let jobs: Vec<_> = self.blocks.iter_mut().zip(rhs).enumerate().collect();
-        let results: Vec<()> = run_par(pool, jobs, |(fi, (blk, rhs))| {
+        let results: Vec<bool> = run_par(pool, jobs, |(fi, (blk, rhs))| {
             let (f0, n) = (blk.first, blk.n);
             let x = &start[f0..f0 + n];
             let m = &mut blk.matrix;
@@ -505,9 +539,14 @@ impl Mechanics {
                 rhs[i] = 0.0;
             }
             blk.factor.clone_from(&blk.matrix);
+            blk.factored = false;
+            // a block no child updates can be factorised right away
+            blk.is_parent || blk.factor_own()
         });
-        drop(results);
-        self.factor_forest(couplings)
+        if let Some(bad) = results.iter().position(|ok| !ok) {
+            return Some(bad as u32);
+        }
+        self.factor_forest()
     }
 
     /// Builds the spanning forest of cross-filament couplings (branch junctions first, then
@@ -517,6 +556,7 @@ impl Mechanics {
         let nf = self.blocks.len();
         for blk in &mut self.blocks {
             blk.tree = None;
+            blk.is_parent = false;
         }
         let mut uf: Vec<u32> = (0..nf as u32).collect();
         let mut edges: Vec<TreeEdge> = Vec::new();
@@ -635,6 +675,7 @@ impl Mechanics {
                         }
                     }
                     self.blocks[child as usize].tree = Some(link);
+                    self.blocks[f as usize].is_parent = true;
                 }
             }
         }
@@ -647,31 +688,21 @@ impl Mechanics {
         self.order.reverse();
     }
 
-    /// Factorises the blocks with the coupling forest eliminated exactly: in elimination order,
-    /// each block is factorised and a child's Schur complement C·A'⁻¹·Cᵀ is subtracted from its
-    /// parent's block (within the band: two consecutive vertices).
-    fn factor_forest(&mut self, couplings: &[Coupling]) -> Option<u32> {
-        self.build_forest(couplings);
+    /// Completes the factorisation with the coupling forest eliminated exactly: in elimination
+    /// order, each block not yet factorised is, and a child's Schur complement C·A'⁻¹·Cᵀ is
+    /// subtracted from its parent's block (within the band: two consecutive vertices).
+    fn factor_forest(&mut self) -> Option<u32> {
         for &f in &self.order {
             let f = f as usize;
             let blk = &mut self.blocks[f];
-            if blk.factor.factorize().is_err() {
+            if !blk.factored && !blk.factor_own() {
                 return Some(f as u32);
             }
-            let Some(link) = blk.tree.as_mut() else {
+            let Some(link) = blk.tree.as_ref() else {
                 continue;
             };
             let dim = 3 * blk.n;
             let co = link.child_offset;
-            link.w.clear();
-            link.w.resize(6 * dim, 0.0);
-            for q in 0..6 {
-                let col = &mut link.w[q * dim..(q + 1) * dim];
-                for r in 0..6 {
-                    col[co + r] = link.c[r][q];
-                }
-                blk.factor.solve_factored(col);
-            }
             let mut schur = [[0.0; 6]; 6];
             for p in 0..6 {
                 for q in 0..=p {
@@ -694,8 +725,8 @@ impl Mechanics {
     }
 
     /// dx ← M⁻¹·dx (blocks and branch forest exact).
-    fn block_solve_in_place(&mut self, _pool: Option<&rayon::ThreadPool>) {
-        forest_solve(&self.blocks, &self.order, &mut self.dx);
+    fn block_solve_in_place(&mut self, pool: Option<&rayon::ThreadPool>) {
+        forest_solve(&self.blocks, &self.order, &mut self.dx, pool);
     }
 
     fn conjugate_gradient(
@@ -711,7 +742,7 @@ impl Mechanics {
             |x: &[f64], out: &mut [f64]| apply_system(blocks, cross, couplings, x, out, pool);
         let precondition = |r: &[f64], z: &mut [f64]| {
             z.copy_from_slice(r);
-            forest_solve(blocks, order, z);
+            forest_solve(blocks, order, z, pool);
         };
         cg::solve(
             c.cg,
@@ -755,11 +786,23 @@ fn apply_system(
     }
 }
 
-/// v ← M⁻¹·v for M = blocks + forest couplings: eliminate in `order` (children before
-/// parents), then substitute back in reverse.
-fn forest_solve(blocks: &[Block], order: &[u32], v: &mut [f64]) {
+/// v ← M⁻¹·v for M = blocks + forest couplings: independent blocks in parallel, then the
+/// forest: eliminate in `order` (children before parents), substitute back in reverse.
+fn forest_solve(blocks: &[Block], order: &[u32], v: &mut [f64], pool: Option<&rayon::ThreadPool>) {
+    {
+        let parts = split_lengths(v, blocks.iter().map(|b| 3 * b.n));
+        let jobs: Vec<_> = parts
+            .into_iter()
+            .zip(blocks.iter())
+            .filter(|(_, blk)| blk.independent())
+            .collect();
+        run_par(pool, jobs, |(x, blk)| blk.factor.solve_factored(x));
+    }
     for &f in order {
         let blk = &blocks[f as usize];
+        if blk.independent() {
+            continue;
+        }
         let (a, n) = (3 * blk.first, 3 * blk.n);
         blk.factor.solve_factored(&mut v[a..a + n]);
         if let Some(link) = &blk.tree {

@@ -93,27 +93,33 @@ impl BandedSpd {
         }
     }
 
-    /// Overwrites `self` by its Cholesky factor L (A = L·Lᵀ), lower band.
+    /// Overwrites `self` by its Cholesky factor L (A = L·Lᵀ), lower band, with the diagonal
+    /// stored inverted (1/L_ii) so that neither the factorisation nor the solves divide.
     pub fn factorize(&mut self) -> Result<(), NotPositiveDefinite> {
         let w = self.half_bandwidth;
         let stride = w + 1;
         for i in 0..self.dim {
             let j0 = i.saturating_sub(w);
-            for j in j0..=i {
-                let k0 = j0.max(j.saturating_sub(w));
-                let mut s = self.data[i * stride + (i - j)];
-                for k in k0..j {
-                    s -= self.data[i * stride + (i - k)] * self.data[j * stride + (j - k)];
+            let (done, rest) = self.data.split_at_mut(i * stride);
+            let row_i = &mut rest[..stride];
+            // L[i][k] = row_i[i − k] and L[j][k] = row_j[j − k]; every sum runs over k = j0..j
+            for j in j0..i {
+                let row_j = &done[j * stride..(j + 1) * stride];
+                let mut s = row_i[i - j];
+                let l_ik = row_i[i - j + 1..=i - j0].iter().rev();
+                for (a, b) in l_ik.zip(row_j[1..=j - j0].iter().rev()) {
+                    s -= a * b;
                 }
-                if i == j {
-                    if !(s > 0.0) {
-                        return Err(NotPositiveDefinite { index: i, pivot: s });
-                    }
-                    self.data[i * stride] = s.sqrt();
-                } else {
-                    self.data[i * stride + (i - j)] = s / self.data[j * stride];
-                }
+                row_i[i - j] = s * row_j[0];
             }
+            let mut s = row_i[0];
+            for a in row_i[1..=i - j0].iter().rev() {
+                s -= a * a;
+            }
+            if !(s > 0.0) {
+                return Err(NotPositiveDefinite { index: i, pivot: s });
+            }
+            row_i[0] = 1.0 / s.sqrt();
         }
         Ok(())
     }
@@ -132,11 +138,11 @@ impl BandedSpd {
             for (d, &l) in row[1..=reach].iter().enumerate() {
                 s -= l * b[i - 1 - d];
             }
-            b[i] = s / row[0];
+            b[i] = s * row[0];
         }
         // backward: Lᵀ·x = y; once x_i is known, remove it from the rows above
         for (i, row) in self.data.chunks_exact(stride).enumerate().rev() {
-            let xi = b[i] / row[0];
+            let xi = b[i] * row[0];
             b[i] = xi;
             let reach = w.min(i);
             for (d, &l) in row[1..=reach].iter().enumerate() {
