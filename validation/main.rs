@@ -1,1 +1,3 @@
 //! Validation suites against the closed forms of REFERENCE.md (see the modules).
+
+mod steric;
