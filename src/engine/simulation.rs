@@ -499,8 +499,17 @@ impl Simulation {
     }
 }
 
-/// Steric search margin beyond 2r (µm): three r.m.s. one-step centre-of-mass displacements of
-/// an ℓ_m filament, per REFERENCE.md §3.3, so that contacts forming within a step are seen.
+/// Steric search margin beyond 2r (µm): three standard deviations of the one-step relative
+/// displacement, along their contact normal, of the ends of two ℓ_m filaments, so that contacts
+/// forming within a step are seen (REFERENCE.md §3.3).
+///
+/// An end of a free filament moves by its rigid-body translation (variance 2kT·dt/Γ(ℓ_m) per
+/// coordinate, (7.4 nm)² at the reference values) plus its rotation about the centre (variance
+/// (ℓ_m/2)²·2D_r·dt per transverse coordinate, with the bead-model D_r = kT/(γ_v·Σ s_i²) =
+/// 6.13 rad²/s: (11.7 nm)²); two independent ends approach by √2 times that:
+/// margin = 3·√2·13.9 nm = 59 nm. The translation alone (7.4 nm, 22 nm margin) misses the
+/// rotation: pairs starting 32–42 nm apart were seen overlapping by up to 7.4 nm one step
+/// later, and filaments passed through each other (validation/network.rs).
 pub fn steric_margin(scene: &Scene) -> f64 {
     let f = &scene.filament;
     let len = if f.max_length.is_finite() {
@@ -508,7 +517,27 @@ pub fn steric_margin(scene: &Scene) -> f64 {
     } else {
         0.3
     };
+    let (kt, dt) = (scene.medium.kt, scene.run.dt);
+    let n = crate::model::filament::vertices_for(len, f.segmentation);
     let gamma = drag::filament_drag(len, f.radius, scene.medium.viscosity);
-    let step = (2.0 * scene.medium.kt / gamma * scene.run.dt).sqrt();
-    (3.0 * step).max(f.radius)
+    let gamma_v = gamma / n as f64;
+    let b = len / (n - 1) as f64;
+    let nf = n as f64;
+    let second_moment = b * b * nf * (nf * nf - 1.0) / 12.0; // Σ s_i² about the centre
+    let rotation = kt / (gamma_v * second_moment);
+    let end = 2.0 * kt * dt / gamma + (len / 2.0).powi(2) * 2.0 * rotation * dt;
+    (3.0 * std::f64::consts::SQRT_2 * end.sqrt()).max(f.radius)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The reference scene: 3·√2·√((7.43 nm)² + (11.74 nm)²) = 58.9 nm.
+    #[test]
+    fn steric_margin_of_the_reference_scene() {
+        let (scene, _) = Scene::from_toml_str("[piston]\n[steric]\n", "t").unwrap();
+        let m = steric_margin(&scene);
+        assert!((m - 0.0589).abs() < 2e-4, "{m}");
+    }
 }
