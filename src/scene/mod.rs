@@ -135,8 +135,11 @@ pub struct SolverParams {
     pub tolerance: f64,
     /// Most conjugate-gradient iterations per solve before the run stops with an error.
     pub max_iterations: u32,
-    /// Most re-solves per step when the set of vertices touching a wall changes within the
-    /// step (1 = contacts fixed from start-of-step positions, as the C++ engine does).
+    /// Most solves per step while the contact set (vertices touching a wall, touching steric
+    /// pairs) changes within the step (1 = contacts fixed from start-of-step positions, as the
+    /// C++ engine does). A dense network needs about 8 on average: with 4, the set was still
+    /// changing after the last solve in 87% of the steps of validation/network.rs, and the
+    /// contacts it missed let filaments pass through each other; 16 leaves < 0.5% unsettled.
     pub contact_iterations: u32,
 }
 
@@ -145,7 +148,7 @@ impl Default for SolverParams {
         SolverParams {
             tolerance: 1e-6,
             max_iterations: 500,
-            contact_iterations: 4,
+            contact_iterations: 16,
         }
     }
 }
