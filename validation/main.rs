@@ -9,4 +9,7 @@ mod common;
 mod bending;
 mod drag;
 mod lid;
+mod network;
+mod network_common;
 mod ratchet;
+mod steric;
