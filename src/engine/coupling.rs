@@ -42,12 +42,49 @@ pub struct Coupling {
     pub unilateral: bool,
     /// Currently in the solve.
     pub active: bool,
+    /// Contact distance 2r of a steric contact (µm); 0 for other couplings.
+    pub contact: f64,
 }
 
 impl Coupling {
     /// Spans more than one filament (then the preconditioner does not see all of it).
     pub fn is_cross(&self) -> bool {
         (1..self.len as usize).any(|a| self.filament[a] != self.filament[0])
+    }
+
+    /// True closest distance of a steric contact's two segments at positions `pos` (µm).
+    pub fn true_distance(&self, pos: &[Vector3<f64>]) -> f64 {
+        let [a0, a1, b0, b1] = self.vertex.map(|v| v as usize);
+        steric::closest_points(&pos[a0], &pos[a1], &pos[b0], &pos[b1])
+            .2
+            .sqrt()
+    }
+
+    /// Re-linearises a steric contact about the candidate positions `pos` = start + `dx`:
+    /// closest points, normal and distance d* there, so that the linear model is exact at the
+    /// candidate (residual ρ = d* − 2r − g·Δx*). Returns d*.
+    pub fn relinearize_steric(&mut self, pos: &[Vector3<f64>], dx: &[f64], pinned: &[bool]) -> f64 {
+        let [a0, a1, b0, b1] = self.vertex.map(|v| v as usize);
+        let (p0, p1, q0, q1) = (&pos[a0], &pos[a1], &pos[b0], &pos[b1]);
+        let (s, t, d2) = steric::closest_points(p0, p1, q0, q1);
+        let d = d2.sqrt();
+        if d == 0.0 {
+            return d;
+        }
+        let n = ((p0 + (p1 - p0) * s) - (q0 + (q1 - q0) * t)) / d;
+        let w = [1.0 - s, s, -(1.0 - t), -t];
+        let mut moved = 0.0;
+        for a in 0..4 {
+            let v = self.vertex[a] as usize;
+            self.grad[a] = if pinned[v] {
+                Vector3::zeros()
+            } else {
+                n * w[a]
+            };
+            moved += self.grad[a].dot(&Vector3::new(dx[3 * v], dx[3 * v + 1], dx[3 * v + 2]));
+        }
+        self.residual.x = d - self.contact - moved;
+        d
     }
 
     /// Linearised residual after displacements `dx` (3 per vertex, global).
@@ -236,6 +273,7 @@ impl ContactSearch {
                 residual: Vector3::new(d - c.contact, 0.0, 0.0),
                 unilateral: true,
                 active: d < c.contact,
+                contact: c.contact,
             });
         });
     }
@@ -270,6 +308,7 @@ pub fn branch_couplings(world: &World, c: &BranchConstants, out: &mut Vec<Coupli
             residual: r,
             unilateral: false,
             active: true,
+            contact: 0.0,
         });
         if c.angular_stiffness > 0.0 {
             let (x0, x1) = (&pos[mj as usize], &pos[mj as usize + 1]);
@@ -285,6 +324,7 @@ pub fn branch_couplings(world: &World, c: &BranchConstants, out: &mut Vec<Coupli
                 residual: Vector3::new(theta - c.angle, 0.0, 0.0),
                 unilateral: false,
                 active: true,
+                contact: 0.0,
             });
         }
     }

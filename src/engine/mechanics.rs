@@ -29,6 +29,16 @@ pub const HALF_BANDWIDTH: usize = 8;
 /// The axial penalty is this many times stiffer than everything else acting on a vertex.
 pub const AXIAL_PENALTY_RATIO: f64 = 1e4;
 
+/// An active steric contact is re-solved while the linear model's distance at the end of the
+/// step differs from the true distance by more than this fraction of 2r.
+pub const CONTACT_TOLERANCE: f64 = 0.01;
+
+/// Whether a candidate contact's predicted distance is close enough to 2r that the true
+/// distance may be below it (worth computing).
+fn near(predicted: f64, contact: f64) -> bool {
+    predicted < contact * 1.5
+}
+
 /// Segment lengths are restored to this relative accuracy after each solve.
 pub const LENGTH_TOLERANCE: f64 = 1e-12;
 
@@ -374,8 +384,9 @@ impl Mechanics {
                     + Vector3::new(self.dx[3 * i], self.dx[3 * i + 1], self.dx[3 * i + 2]);
             }
             // contact consistency: a wall or steric contact penetrated at the end of the step
-            // joins the solve; contacts only join within a step (never leave), so the loop
-            // terminates and never chatters
+            // joins the solve; steric contacts are re-linearised about the end of the step
+            // (semi-smooth Newton) while their linear model misses the true distance by more
+            // than CONTACT_TOLERANCE; contacts join but never leave within a step
             let mut changed = false;
             if let Some(w) = &c.walls {
                 self.new_mask.clear();
@@ -388,12 +399,22 @@ impl Mechanics {
                     std::mem::swap(&mut self.mask, &mut self.new_mask);
                 }
             }
-            for cp in couplings
-                .iter_mut()
-                .filter(|cp| cp.unilateral && !cp.active)
-            {
-                if cp.residual_after(&self.dx) < 0.0 {
+            for cp in couplings.iter_mut().filter(|cp| cp.unilateral) {
+                // a steric contact whose linear model misses the true end-of-step distance by
+                // more than CONTACT_TOLERANCE·2r (or that may have started touching) is
+                // re-linearised about the end of the step and the step solved again
+                let predicted = cp.residual_after(&self.dx) + cp.contact;
+                if !cp.active && !near(predicted, cp.contact) {
+                    continue;
+                }
+                let d = cp.true_distance(positions);
+                let off = (d - predicted).abs() > CONTACT_TOLERANCE * cp.contact;
+                if !cp.active && d < cp.contact {
+                    cp.relinearize_steric(positions, &self.dx, &self.pinned);
                     cp.active = true;
+                    changed = true;
+                } else if cp.active && off {
+                    cp.relinearize_steric(positions, &self.dx, &self.pinned);
                     changed = true;
                 }
             }
