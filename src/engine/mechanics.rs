@@ -388,6 +388,7 @@ impl Mechanics {
             // (semi-smooth Newton) while their linear model misses the true distance by more
             // than CONTACT_TOLERANCE; contacts join but never leave within a step
             let mut changed = false;
+            let last = solve + 1 == iterations;
             if let Some(w) = &c.walls {
                 self.new_mask.clear();
                 self.new_mask.extend(positions.iter().map(|p| w.mask(p)));
@@ -396,7 +397,9 @@ impl Mechanics {
                 }
                 if self.new_mask != self.mask {
                     changed = true;
-                    std::mem::swap(&mut self.mask, &mut self.new_mask);
+                    if !last {
+                        std::mem::swap(&mut self.mask, &mut self.new_mask);
+                    }
                 }
             }
             for cp in couplings.iter_mut().filter(|cp| cp.unilateral) {
@@ -409,13 +412,14 @@ impl Mechanics {
                 }
                 let d = cp.true_distance(positions);
                 let off = (d - predicted).abs() > CONTACT_TOLERANCE * cp.contact;
-                if !cp.active && d < cp.contact {
-                    cp.relinearize_steric(positions, &self.dx, &self.pinned);
-                    cp.active = true;
+                let joins = !cp.active && d < cp.contact;
+                if joins || (cp.active && off) {
                     changed = true;
-                } else if cp.active && off {
-                    cp.relinearize_steric(positions, &self.dx, &self.pinned);
-                    changed = true;
+                    // the last solve stands: its contacts must stay those it was solved with
+                    if !last {
+                        cp.relinearize_steric(positions, &self.dx, &self.pinned);
+                        cp.active = true;
+                    }
                 }
             }
             if !changed {
