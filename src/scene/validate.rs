@@ -386,11 +386,14 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
         false,
         "µm/s",
     )?;
-    if f.segmentation < 2.0 * f.radius {
+    if f.max_length.is_finite() && f.max_length / f.segmentation > 1e5 {
         return Err(c.fail(
             "filament.segmentation",
             f.segmentation,
-            &format!("must be at least 2·filament.radius = {}", 2.0 * f.radius),
+            &format!(
+                "gives more than 1e5 vertices per filament of filament.max_length = {}",
+                f.max_length
+            ),
         ));
     }
     match (f.growth_force, f.stall_force) {
