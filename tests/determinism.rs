@@ -203,3 +203,36 @@ fn rerunning_the_written_scene_reproduces_the_run() {
         );
     }
 }
+
+/// The parallel paths (per-filament jobs run on the pool from 256 filaments on) give the same
+/// bits as one thread: 300 filaments of 0.4 µm with steric contacts, walls and a lid, 10 steps,
+/// threads 1, 2 and 3.
+#[test]
+fn parallel_jobs_are_bit_identical_to_one_thread() {
+    let base = "[run]\nseed = 5\ndt = 0.0005\n\n[piston]\nradius = 0.5\ninitial_height = 1.0\n\n\
+                [lid]\nstress = 50.0\n\n[filament]\nmax_length = 0.4\ninitial_count = 300\n\n\
+                [steric]\nstiffness = 5000.0\n";
+    let mut reference: Option<u64> = None;
+    for threads in [1, 2, 3] {
+        let (scene, _) = Scene::from_toml_with_overrides(
+            base,
+            "parallel.toml",
+            &[format!("run.threads={threads}")],
+        )
+        .unwrap();
+        let mut sim = actinet::engine::Simulation::new(scene);
+        assert!(sim.world.filaments.len() >= 256, "must exercise the pool");
+        for _ in 0..10 {
+            sim.step().unwrap();
+        }
+        assert!(
+            sim.counters().active_couplings > 0,
+            "must exercise steric contacts"
+        );
+        let d = sim.world.digest();
+        match reference {
+            None => reference = Some(d),
+            Some(r) => assert_eq!(r, d, "threads = {threads} differs from threads = 1"),
+        }
+    }
+}

@@ -214,14 +214,21 @@ pub struct FilamentInput<'a> {
     pub noise: &'a mut rand_chacha::ChaCha8Rng,
 }
 
+/// Fewer independent jobs than this run on the calling thread (dispatch would cost more).
+const MIN_PARALLEL_JOBS: usize = 256;
+
+/// Maps `f` over independent per-filament jobs, in parallel on `pool` when there are enough of
+/// them. Each job touches only its own data, so the results do not depend on the threads.
 fn run_par<T: Send, R: Send>(
     pool: Option<&rayon::ThreadPool>,
     items: Vec<T>,
     f: impl Fn(T) -> R + Sync + Send,
 ) -> Vec<R> {
     match pool {
-        None => items.into_iter().map(f).collect(),
-        Some(p) => p.install(|| items.into_par_iter().map(f).collect()),
+        Some(p) if items.len() >= MIN_PARALLEL_JOBS => {
+            p.install(|| items.into_par_iter().map(f).collect())
+        }
+        _ => items.into_iter().map(f).collect(),
     }
 }
 
