@@ -183,7 +183,9 @@ fn unstable_bed_settles_into_max_step_cycle() {
 /// §2e exact identity 1: with no clipping and no floor, Σ_{k<n}(σ_top,k − σ0) =
 /// α·K_c·(h_n − h_0)/S. Checked with one growing anchored filament (v0 = 1, v_dep = 0.1,
 /// f0 = 1.68) with thermal noise (kT = 0.0042, seed 7), σ0 = 1 pN/S, α = 1.5, over 1000 steps,
-/// to 1e-9 relative of Σ|σ_top − σ0| (rounding of 1000 additions). (Identity 2 is checked on the
+/// to 1e-9 relative of Σ|σ_top − σ0| (rounding of 1000 additions). max_step = 0.01 µm keeps
+/// thermal kicks of the tip from clipping a lid move (the identity holds only unclipped, which
+/// is asserted). (Identity 2 is checked on the
 /// bed in `error_shrinks_by_one_minus_g`: here growth moves the tip after σ_top is measured.)
 #[test]
 fn integral_identity_with_growing_filament() {
@@ -193,7 +195,7 @@ fn integral_identity_with_growing_filament() {
     let text = format!(
         "[run]\nseed = 7\ndt = 5e-4\nsample_interval = 5e-4\n[medium]\nkT = 0.0042\nviscosity = 0.1\n\
          [piston]\nradius = {RADIUS}\ninitial_height = {h0}\nconfine_stiffness = {K_C}\n\
-         [lid]\nstress = {}\nattenuation = {alpha}\nmax_step = 0.002\n\
+         [lid]\nstress = {}\nattenuation = {alpha}\nmax_step = 0.01\n\
          [filament]\nrigidity = 0.04\nmax_length = inf\ngrowth_speed = 1\n\
          depolymerization_speed = 0.1\ngrowth_force = 1.68\n\
          [[filaments]]\nminus_end = [0, 0, {}]\ndirection = [0, 0, 1]\nlength = {LENGTH}\n\

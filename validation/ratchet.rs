@@ -134,9 +134,10 @@ fn single(force: f64, alpha: f64) -> Steady {
 }
 
 /// §2a test 1 with the AFM lid as the force clamp: for each load F0 the lid (= tip) velocity
-/// equals v(F) at the *measured* mean lid force F (deterministic: asserted to 1e-9 µm/s, i.e.
-/// ≤ 1e-6 relative wherever |v| > 1e-3 µm/s), and the controller bias F − F0 equals α·K·v·dt
-/// exactly (§2e identity 1; 0.37 pN at F0 = 0), asserted to 1e-9 pN.
+/// equals v(F0) — exactly at α = 1, v(F0 + (α − 1)·K·v·dt) otherwise — (deterministic: asserted
+/// to 1e-9 µm/s, i.e. ≤ 1e-6 relative wherever |v| > 1e-3 µm/s). The lid measures after growth,
+/// so the mean measured lid force F exceeds F0 by α·K·v·dt (§2e identity 1, asserted to
+/// 1e-9 pN) while the tip feels F − K·v·dt.
 #[test]
 fn force_velocity_against_afm_lid() {
     for (force, alpha) in [
@@ -151,7 +152,10 @@ fn force_velocity_against_afm_lid() {
         (2.0, 2.0),
     ] {
         let m = single(force, alpha);
-        let expect = v_law(m.force);
+        // the lid measures after growth, so the tip felt the measured force less K·v·dt
+        let expect = v_law(m.force - K_C * m.v * DT);
+        // equivalently, the closed form at the target load (exact at α = 1)
+        let at_target = v_law(force + (alpha - 1.0) * K_C * m.v * DT);
         let bias = m.force - force;
         println!(
             "F0 = {force} pN, α = {alpha}: v = {:.9} µm/s, v(F) = {expect:.9}, F = {:.9} pN, \
@@ -162,7 +166,12 @@ fn force_velocity_against_afm_lid() {
         );
         assert!(
             (m.v - expect).abs() < 1e-9,
-            "F0 = {force}: v = {} vs v(F) = {expect}",
+            "F0 = {force}: v = {} vs v(F − K·v·dt) = {expect}",
+            m.v
+        );
+        assert!(
+            (m.v - at_target).abs() < 1e-9,
+            "F0 = {force}: v = {} vs v(F0 + (α − 1)·K·v·dt) = {at_target}",
             m.v
         );
         assert!(
@@ -268,7 +277,8 @@ fn stall_against_fixed_wall() {
 
 /// §2a test 3: N = 10 equal anchored filaments pushing the AFM lid share the load equally
 /// (identical arithmetic: their tips stay equal to rounding), so v(F) = v0·exp(−F/(N·f0)) − v_dep
-/// at the measured total lid force F (asserted to 1e-9 µm/s) and the stall is N·f_s = 38.68 pN
+/// at the total force F the tips feel, the measured lid force less N·K·v·dt, which with α = N
+/// is exactly F0 (both asserted to 1e-9) and the stall is N·f_s = 38.68 pN
 /// (bisection, asserted within 1%).
 ///
 /// The lid sees a rigid load path of stiffness N·K_c, so its per-step gain is g = N/α
@@ -286,7 +296,11 @@ fn ten_equal_filaments_share_the_load() {
     };
     for force in [0.0, 10.0, 20.0, 30.0, 40.0] {
         let m = run_at(force);
-        let expect = V0 * (-m.force / (n as f64 * F0_GROWTH)).exp() - VDEP;
+        // each tip feels the measured force less its growth in the step, K·v·dt; with α = N
+        // the total is F0 exactly
+        let felt = m.force - n as f64 * K_C * m.v * DT;
+        let expect = V0 * (-felt / (n as f64 * F0_GROWTH)).exp() - VDEP;
+        assert!((felt - force).abs() < 1e-9, "felt {felt} vs F0 {force}");
         println!(
             "N = {n}, F0 = {force}: v = {:.9}, law {expect:.9}, F = {:.6}",
             m.v, m.force
@@ -338,7 +352,8 @@ fn ten_unequal_filaments_equalise() {
     let afm = |force: f64| sim(&afm_scene(n, &extra, base, h0, force, alpha));
 
     let m = steady(&mut afm(20.0), 1000, 200);
-    let expect = V0 * (-m.force / (n as f64 * F0_GROWTH)).exp() - VDEP;
+    let felt = m.force - n as f64 * K_C * m.v * DT;
+    let expect = V0 * (-felt / (n as f64 * F0_GROWTH)).exp() - VDEP;
     println!(
         "unequal, F0 = 20: v = {:.9}, law {expect:.9}, spread {:.2e}",
         m.v, m.tip_spread

@@ -1,9 +1,17 @@
 //! The numerical AFM (supplement Sec. I.A.1): an integral controller on the lid height.
 //!
-//! Each step σ_top = Σ_{z_i > z_top} K·(z_i − z_top)/S is measured at the new positions and the
-//! lid moves by δz = (σ_top − σ0)·S/(α·K), clipped to |δz| ≤ δz_max, never below l_eq. With a
-//! load path of stiffness K_path the error shrinks by (1 − g) per step, g = K_path/(α·K):
-//! monotone for g < 1, oscillating for 1 < g < 2, unstable beyond (bounded only by δz_max).
+//! Each step σ_top = Σ_{z_i > z_top} K·(z_i − z_top)/S is measured at the end of the step (after
+//! the mechanics and the plus-end growth) and the lid moves by δz = (σ_top − σ0)·S/(α·K),
+//! clipped to |δz| ≤ δz_max, never below l_eq. With a load path of stiffness K_path the error
+//! shrinks by (1 − g) per step, g = K_path/(α·K): monotone for g < 1, oscillating for
+//! 1 < g < 2, unstable beyond (bounded only by δz_max).
+//!
+//! Measuring after growth makes the lid follow what the plus ends added in the step: for a lid
+//! rising at v the mean measured σ_top exceeds σ0 by α·K·v·dt/S (the integral controller's
+//! lag, exact identity), but the load the tips feel during the next step's mechanics is
+//! σ0·S + (α − 1)·K·v·dt, i.e. exactly σ0·S at α = 1. Measured before growth, every tip
+//! touching the lid would feel an extra α·K·v·dt (0.36 pN for a free filament at the reference
+//! K and dt).
 
 /// Controller settings.
 #[derive(Debug, Clone, Copy, PartialEq)]

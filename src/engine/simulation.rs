@@ -233,9 +233,11 @@ impl Simulation {
         nucleation::step(&mut self.world, &self.scene, time, &mut self.bottom);
         let outcome = self.mechanics();
         self.check_health(&outcome)?;
+        self.grow();
+        // the AFM measures after growth, so the lid follows what the plus ends just added and
+        // a tip pushing it feels σ0·S, not σ0·S + α·K·v·dt (see engine::lid)
         let report = self.measure_walls();
         self.last = report;
-        self.grow();
         if let (Some(lid), Some(h)) = (&self.lid, self.world.lid_height) {
             let next = lid.next_height(h, report.lid_stress);
             let raw = h
