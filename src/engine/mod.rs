@@ -1,13 +1,16 @@
 //! The time stepper: a fixed sequence of stages per step.
 //!
-//! 1. **mechanics** ([`mechanics`]): the semi-implicit (linearised backward Euler) step of every
-//!    filament, with wall contacts re-solved until the set of touching vertices is consistent
-//!    with the end-of-step positions, then exact segment lengths restored;
-//! 2. **measure**: σ_top and σ_bottom from the wall forces at the new positions, the load on
-//!    every plus end;
-//! 3. **growth** ([`growth`]): Brownian-ratchet assembly, capping, re-segmentation, removal;
-//! 4. **lid** ([`lid`]): the numerical AFM moves the lid;
-//! 5. **health**: non-finite values or runaway displacements stop the run with an error.
+//! 1. **nucleation** ([`nucleation`]): nucleators are created, diffuse, bind and nucleate
+//!    daughters;
+//! 2. **mechanics** ([`mechanics`]): the semi-implicit (linearised backward Euler) step of all
+//!    filaments together, with wall and steric contacts iterated until consistent with the
+//!    end-of-step positions, then exact segment lengths restored;
+//! 3. **health**: non-finite values, runaway displacements or a failed solve stop the run with
+//!    an error;
+//! 4. **growth** ([`growth`]): Brownian-ratchet assembly at the load each plus end felt in the
+//!    mechanics, capping, re-segmentation, removal;
+//! 5. **measure**: σ_top and σ_bottom from the wall penetrations at the end of the step;
+//! 6. **lid** ([`lid`]): the numerical AFM moves the lid.
 
 pub mod coupling;
 pub mod growth;
