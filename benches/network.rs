@@ -19,7 +19,7 @@
 //! bench was ready to run while another process held the core), and solves and CG iterations
 //! per step from `Simulation::counters` over the timed steps.
 //!
-//! `cargo bench --bench network`.
+//! `cargo bench --bench network`; `ACTINET_BENCH_COUNTS=1000,4000` runs only those N.
 
 mod common;
 
@@ -43,7 +43,7 @@ const LENGTH: f64 = 0.3;
 const RELAX_STEPS: usize = 3;
 const SEGMENT: u64 = 5;
 /// Steps (s) above which criterion is skipped.
-const CRITERION_MAX: f64 = 1.5;
+const CRITERION_MAX: f64 = 3.0;
 /// Timed steps of the summary: fast and slow networks.
 const FAST_STEPS: u64 = 5;
 const SLOW_STEPS: u64 = 2;
@@ -199,7 +199,13 @@ impl Replay {
 fn step(c: &mut Criterion) {
     let mut group = c.benchmark_group("network");
     group.sampling_mode(SamplingMode::Flat);
+    let only: Option<Vec<u32>> = std::env::var("ACTINET_BENCH_COUNTS")
+        .ok()
+        .map(|v| v.split(',').filter_map(|x| x.trim().parse().ok()).collect());
     for n in COUNTS {
+        if only.as_ref().is_some_and(|o| !o.contains(&n)) {
+            continue;
+        }
         let (scene, world, note) = network(n);
         let t = Instant::now();
         let mut sim = Simulation::from_world(scene, world);
