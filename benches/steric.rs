@@ -95,6 +95,22 @@ fn steric(c: &mut Criterion) {
             }
         });
 
+        if n == COUNTS[0] {
+            group.throughput(Throughput::Elements(1));
+            let mut i = 0usize;
+            group.bench_function("closest_points", |b| {
+                b.iter(|| {
+                    let [p0, p1, q0, q1] = &sample_pairs[i % sample_pairs.len()];
+                    i += 1;
+                    black_box(closest_points(
+                        black_box(p0),
+                        black_box(p1),
+                        black_box(q0),
+                        black_box(q1),
+                    ))
+                })
+            });
+        }
         group.throughput(Throughput::Elements(nseg));
         group.bench_function(BenchmarkId::new("contacts", n), |b| {
             b.iter(|| {
@@ -151,20 +167,6 @@ fn steric(c: &mut Criterion) {
         );
     }
 
-    group.throughput(Throughput::Elements(1));
-    let mut i = 0usize;
-    group.bench_function("closest_points", |b| {
-        b.iter(|| {
-            let [p0, p1, q0, q1] = &sample_pairs[i % sample_pairs.len()];
-            i += 1;
-            black_box(closest_points(
-                black_box(p0),
-                black_box(p1),
-                black_box(q0),
-                black_box(q1),
-            ))
-        })
-    });
     group.finish();
 }
 
