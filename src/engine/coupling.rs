@@ -44,6 +44,8 @@ pub struct Coupling {
     pub active: bool,
     /// Contact distance 2r of a steric contact (µm); 0 for other couplings.
     pub contact: f64,
+    /// Times this contact was re-linearised in the current step.
+    pub relinearized: u8,
 }
 
 impl Coupling {
@@ -84,6 +86,7 @@ impl Coupling {
             moved += self.grad[a].dot(&Vector3::new(dx[3 * v], dx[3 * v + 1], dx[3 * v + 2]));
         }
         self.residual.x = d - self.contact - moved;
+        self.relinearized = self.relinearized.saturating_add(1);
         d
     }
 
@@ -274,6 +277,7 @@ impl ContactSearch {
                 unilateral: true,
                 active: d < c.contact,
                 contact: c.contact,
+                relinearized: 0,
             });
         });
     }
@@ -309,6 +313,7 @@ pub fn branch_couplings(world: &World, c: &BranchConstants, out: &mut Vec<Coupli
             unilateral: false,
             active: true,
             contact: 0.0,
+            relinearized: 0,
         });
         if c.angular_stiffness > 0.0 {
             let (x0, x1) = (&pos[mj as usize], &pos[mj as usize + 1]);
@@ -325,6 +330,7 @@ pub fn branch_couplings(world: &World, c: &BranchConstants, out: &mut Vec<Coupli
                 unilateral: false,
                 active: true,
                 contact: 0.0,
+                relinearized: 0,
             });
         }
     }

@@ -33,6 +33,9 @@ pub const AXIAL_PENALTY_RATIO: f64 = 1e4;
 /// step differs from the true distance by more than this fraction of 2r.
 pub const CONTACT_TOLERANCE: f64 = 0.01;
 
+/// Most re-linearisations of one active contact in one step.
+pub const MAX_RELINEARIZATIONS: u8 = 3;
+
 /// Whether a candidate contact's predicted distance is close enough to 2r that the true
 /// distance may be below it (worth computing).
 fn near(predicted: f64, contact: f64) -> bool {
@@ -420,7 +423,10 @@ impl Mechanics {
                 let d = cp.true_distance(positions);
                 let off = (d - predicted).abs() > CONTACT_TOLERANCE * cp.contact;
                 let joins = !cp.active && d < cp.contact;
-                if joins || (cp.active && off) {
+                // a contact whose linearisation keeps moving (a closest point hopping between
+                // segment ends) is frozen after MAX_RELINEARIZATIONS in a step
+                let refine = cp.active && off && cp.relinearized < MAX_RELINEARIZATIONS;
+                if joins || refine {
                     changed = true;
                     // the last solve stands: its contacts must stay those it was solved with
                     if !last {
