@@ -553,3 +553,50 @@ fn no_progress_drawing_when_stderr_is_not_a_terminal() {
         );
     }
 }
+
+/// A run that cannot be stepped stops with exit status 1, one `error` line on stderr naming the
+/// time, the filament, the cause and a smaller dt, keeps what it wrote, and marks
+/// `summary.json` as failed with the same reason.
+#[test]
+fn an_unstable_run_stops_with_a_clear_error_and_a_failed_summary() {
+    let dir = TempDir::new("unstable");
+    // a filament 5 µm above a very stiff lid: the wall throws it 4.9 µm back in one step
+    let scene = dir.write(
+        "unstable.toml",
+        "[run]\ndt = 0.01\nduration = 0.1\nsample_interval = 0.01\n\
+         [piston]\nradius = 0.5\ninitial_height = 0.1\nconfine_stiffness = 1e6\n\
+         [filament]\nmax_length = inf\n\
+         [[filaments]]\nminus_end = [0, 0, 5]\ndirection = [1, 0, 0]\nlength = 0.1\n",
+    );
+    let out_dir = dir.join("out");
+    let out = actinet(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(!out.status.success(), "{}", describe(&out));
+    let err = text(&out.stderr);
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("actinet: error:"))
+        .unwrap_or_else(|| panic!("no error line: {err}"));
+    for want in [
+        "numerically unstable",
+        "t = 0 s",
+        "filament 0",
+        "run.dt = 0.001",
+    ] {
+        assert!(line.contains(want), "{want:?} missing in {line:?}");
+    }
+    let summary = std::fs::read_to_string(out_dir.join("summary.json")).unwrap();
+    assert!(summary.contains("\"status\": \"failed\""), "{summary}");
+    assert!(summary.contains("numerically unstable"), "{summary}");
+    let (_, rows) = csv(&out_dir.join("timeseries.csv"));
+    assert_eq!(
+        rows.len(),
+        1,
+        "only the t = 0 row was written before the failure"
+    );
+}

@@ -474,6 +474,24 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
                 ),
             });
         }
+        if let Some(p) = &s.piston {
+            let dir: Vec<f64> = fil.direction.iter().map(|x| x / n2.sqrt()).collect();
+            let ends = [0.0, fil.length].map(|l| [0, 1, 2].map(|k| fil.minus_end[k] + dir[k] * l));
+            let outside = ends.iter().any(|e| {
+                e[2] < 0.0
+                    || e[2] > p.initial_height
+                    || e[0] * e[0] + e[1] * e[1] > p.radius * p.radius
+            });
+            if outside {
+                warnings.push(Warning {
+                    key: key("minus_end"),
+                    message: format!(
+                        "the filament reaches outside the piston (radius {} µm, height {} µm);                          the walls push it in at the first steps",
+                        p.radius, p.initial_height
+                    ),
+                });
+            }
+        }
         if fil.length / s.filament.segmentation > 1e5 {
             return Err(c.fail(&key("length"), fil.length, "needs more than 1e5 vertices"));
         }
