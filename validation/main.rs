@@ -12,4 +12,5 @@ mod lid;
 mod network;
 mod network_common;
 mod ratchet;
+mod stall_thermal;
 mod steric;

@@ -9,11 +9,11 @@
 //! The force–velocity law is v(f) = v0·exp(−f/f0) − v_dep with v0 = 1 µm/s, v_dep = 0.1 µm/s,
 //! f0 = 1.68 pN, f_s = f0·ln(v0/v_dep) = 3.868 pN.
 //!
-//! Order of operations in one step (src/engine/simulation.rs): mechanics; σ_top measured at the
-//! new positions with the lid at h_n; growth with the tip load K·(z_tip − h_n); then the lid moves
-//! by (σ_top − σ0)·S/(α·K). For a single rigid contact the penetration p = z_tip − h obeys
-//! p_{n+1} = p_n·(1 − 1/α) + F0/(α·K) + v(K·p_n)·dt, so at constant velocity the measured force
-//! is F = K·p = F0 + α·K·v·dt (identity 1 of §2e) and the tip and the lid both move at v(F).
+//! Order of operations in one step (src/engine/simulation.rs): mechanics; growth with the tip
+//! load K·(z_tip − h_n); σ_top measured after growth; then the lid moves by
+//! (σ_top − σ0)·S/(α·K). At constant velocity v the measured force is therefore
+//! F = F0 + α·K·v·dt (identity 1 of §2e) while the tip felt F − K·v·dt = F0 + (α − 1)·K·v·dt:
+//! exactly the target load at α = 1.
 
 use crate::common::{run, sim};
 use actinet::engine::Simulation;
