@@ -32,7 +32,6 @@ use criterion::{
     criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput,
 };
 use nalgebra::Vector3;
-use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 const COUNTS: [u32; 3] = [1000, 4000, 8000];
@@ -176,23 +175,13 @@ struct Replay {
 
 impl Replay {
     fn time(&mut self, steps: u64) -> Duration {
-        let mut total = Duration::ZERO;
-        let mut done = 0;
-        while done < steps {
-            if self.since_reset == SEGMENT {
-                self.sim.world.clone_from(&self.start);
-                self.since_reset = 0;
-            }
-            let chunk = (steps - done).min(SEGMENT - self.since_reset);
-            let t = Instant::now();
-            for _ in 0..chunk {
-                black_box(self.sim.step().expect("network steps"));
-            }
-            total += t.elapsed();
-            done += chunk;
-            self.since_reset += chunk;
-        }
-        total
+        common::time_replayed(
+            &mut self.sim,
+            &self.start,
+            &mut self.since_reset,
+            SEGMENT,
+            steps,
+        )
     }
 }
 

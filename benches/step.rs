@@ -21,7 +21,6 @@ mod common;
 use actinet::engine::Simulation;
 use actinet::model::World;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 const COUNTS: [u32; 5] = [100, 250, 1000, 4000, 5000];
@@ -63,23 +62,13 @@ impl Replay {
 
     /// Times `steps` steps, resetting the world every `SEGMENT` steps outside the timing.
     fn time(&mut self, steps: u64) -> Duration {
-        let mut total = Duration::ZERO;
-        let mut done = 0;
-        while done < steps {
-            if self.since_reset == SEGMENT {
-                self.sim.world.clone_from(&self.start);
-                self.since_reset = 0;
-            }
-            let chunk = (steps - done).min(SEGMENT - self.since_reset);
-            let t = Instant::now();
-            for _ in 0..chunk {
-                black_box(self.sim.step().expect("bench scene steps"));
-            }
-            total += t.elapsed();
-            done += chunk;
-            self.since_reset += chunk;
-        }
-        total
+        common::time_replayed(
+            &mut self.sim,
+            &self.start,
+            &mut self.since_reset,
+            SEGMENT,
+            steps,
+        )
     }
 
     /// Whole segments from the saved state, each with its wall seconds per step, CPU seconds

@@ -98,3 +98,32 @@ pub fn sched_ns() -> Option<(u64, u64)> {
     }
     Some((cpu, wait))
 }
+
+/// Times `steps` steps of `sim`, putting its world back to `start` (outside the timing) whenever
+/// `segment` steps have run since the last reset, so every timed step is one of the same
+/// `segment` steps of one trajectory.
+pub fn time_replayed(
+    sim: &mut actinet::engine::Simulation,
+    start: &actinet::model::World,
+    since_reset: &mut u64,
+    segment: u64,
+    steps: u64,
+) -> std::time::Duration {
+    let mut total = std::time::Duration::ZERO;
+    let mut done = 0;
+    while done < steps {
+        if *since_reset == segment {
+            sim.world.clone_from(start);
+            *since_reset = 0;
+        }
+        let chunk = (steps - done).min(segment - *since_reset);
+        let t = std::time::Instant::now();
+        for _ in 0..chunk {
+            std::hint::black_box(sim.step().expect("bench steps"));
+        }
+        total += t.elapsed();
+        done += chunk;
+        *since_reset += chunk;
+    }
+    total
+}
