@@ -23,7 +23,7 @@ pub const TIMESERIES_COLUMNS: [&str; 12] = [
     "nucleators_branched",
 ];
 
-/// Appends one row per sample to `timeseries.csv`.
+/// Appends one row per sample to `timeseries.csv`, flushed as it is written.
 pub struct TimeseriesWriter {
     path: PathBuf,
     out: BufWriter<File>,
@@ -61,7 +61,12 @@ impl TimeseriesWriter {
             o.nucleators_bound,
             o.nucleators_branched
         )
-        .map_err(|e| RunError::output(&self.path, e))
+        .map_err(|e| RunError::output(&self.path, e))?;
+        // flushed per row, so a long run can be followed (`tail -f`) and a killed one keeps
+        // every sample it reached
+        self.out
+            .flush()
+            .map_err(|e| RunError::output(&self.path, e))
     }
 
     /// Flushes to disk, reporting any write error.
