@@ -25,6 +25,7 @@ pub mod run;
 pub mod scene;
 pub mod solver;
 pub mod spatial;
+pub mod sweep;
 
 /// This crate's version, stamped into every output.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -44,6 +44,11 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Run a grid of scene overrides times replicate seeds (locally or as a SLURM array).
+    Sweep(actinet::sweep::cli::SweepArgs),
+    /// Run one row of a sweep's manifest.csv (the task of a SLURM job array).
+    #[command(hide = true)]
+    SweepTask(actinet::sweep::cli::TaskArgs),
 }
 
 fn main() -> ExitCode {
@@ -59,6 +64,8 @@ fn main() -> ExitCode {
 
 fn execute(cmd: Command) -> Result<(), String> {
     match cmd {
+        Command::Sweep(args) => actinet::sweep::cli::sweep(args),
+        Command::SweepTask(args) => actinet::sweep::cli::task(args),
         Command::Check { scene, set } => {
             let (s, warnings) = Scene::load(&scene, &set).map_err(|e| e.to_string())?;
             print!("{}", s.to_resolved_toml());

@@ -44,7 +44,9 @@ pub fn stream(seed: u64, purpose: Purpose, entity: u64) -> ChaCha8Rng {
     rng
 }
 
-fn splitmix64(state: &mut u64) -> u64 {
+/// One step of SplitMix64 (Steele, Lea & Flood 2014): advances `state` and returns the next
+/// output. Also used to derive sweep run seeds (`crate::sweep`).
+pub fn splitmix64(state: &mut u64) -> u64 {
     *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
     let mut z = *state;
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);

@@ -395,7 +395,8 @@ impl Scene {
     }
 }
 
-fn one_line(s: &str) -> String {
+/// A parser message on one line (drops the caret lines of `toml`'s diagnostics).
+pub(crate) fn one_line(s: &str) -> String {
     s.lines()
         .map(str::trim)
         .filter(|l| !l.is_empty() && !l.chars().all(|c| c == '|' || c == '^' || c == ' '))
