@@ -95,7 +95,7 @@ fn local_sweep_writes_the_manifest_with_parameter_seeds_and_reproducible_runs() 
     let o = run_sweep(&dir, "a", &["--jobs", "2"]);
     assert_success(&o);
     assert!(
-        stderr(&o).contains("4 runs: 4 completed (0 already done), 0 failed"),
+        stderr(&o).contains("4 runs: 4 completed, 0 failed"),
         "{}",
         describe(&o)
     );
@@ -278,7 +278,7 @@ fn a_failed_run_is_recorded_and_the_others_complete() {
     let err = stderr(&o);
     let last = err.lines().last().unwrap();
     assert!(
-        last.starts_with("actinet: error: 2 runs: 1 completed (0 already done), 1 failed"),
+        last.starts_with("actinet: error: 2 runs: 1 completed, 1 failed"),
         "{err}"
     );
     assert!(

@@ -4,6 +4,7 @@
 use super::plan::PlannedRun;
 use super::results::{key_results, RESULT_COLUMNS};
 use super::SweepError;
+use crate::error::SceneError;
 use std::path::{Path, PathBuf};
 
 /// Written by a sweep when a run stopped without writing `summary.json` (an output error or a
@@ -64,7 +65,7 @@ pub fn run_state(dir: &Path, resolved: &str) -> RunState {
         Err(_) => return RunState::Incomplete,
     };
     match summary["status"].as_str() {
-        Some("completed") => match key_results(&dir, &summary) {
+        Some("completed") => match key_results(dir, &summary) {
             Ok(r) => RunState::Completed(r),
             Err(e) => RunState::Failed(e),
         },
@@ -137,14 +138,16 @@ pub fn run_at(manifest: &Path, index: usize) -> Result<String, SweepError> {
         reason: e.to_string(),
     })?;
     let rows: Vec<&str> = text.lines().skip(1).collect();
-    let row = rows.get(index).ok_or_else(|| SweepError::Invalid {
-        file: manifest.display().to_string(),
-        key: "--index".into(),
-        value: index.to_string(),
-        allowed: format!(
-            "must lie in [0, {}] (the data rows of the manifest)",
-            rows.len() as i64 - 1
-        ),
+    let row = rows.get(index).ok_or_else(|| {
+        SweepError::File(SceneError::Invalid {
+            file: manifest.display().to_string(),
+            key: "--index".into(),
+            value: index.to_string(),
+            allowed: format!(
+                "must lie in [0, {}] (the data rows of the manifest)",
+                rows.len() as i64 - 1
+            ),
+        })
     })?;
     Ok(row.split(',').next().unwrap_or("").to_string())
 }

@@ -15,7 +15,7 @@ pub mod results;
 pub mod slurm;
 pub mod spec;
 
-use crate::error::RunError;
+use crate::error::{RunError, SceneError};
 use crate::run::{run, RunOptions};
 use crate::scene::Scene;
 use manifest::{run_state, RunState, ERROR_FILE};
@@ -25,23 +25,16 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 /// Anything that stops a sweep before or around its runs (a run's own failure is recorded in
-/// the manifest instead).
+/// the manifest instead). Errors of the sweep file and of arguments are [`SceneError`]s
+/// (`Parse`, `Invalid`: file, key, value, allowed range), like those of a scene.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SweepError {
+    /// TOML syntax, or a key of the sweep file (or an argument) outside its allowed range.
+    #[error(transparent)]
+    File(#[from] SceneError),
     /// A file could not be read or written.
     #[error("{path}: {reason}")]
     Io { path: String, reason: String },
-    /// TOML syntax of the sweep file.
-    #[error("{file}: {message}")]
-    Parse { file: String, message: String },
-    /// A key of the sweep file (or an argument) outside its allowed range.
-    #[error("{file}: {key} = {value}: {allowed}")]
-    Invalid {
-        file: String,
-        key: String,
-        value: String,
-        allowed: String,
-    },
     /// A grid point (or the `[set]` overrides) that the scene's validation rejects.
     #[error("{file}: {point}: {error}")]
     Point {
@@ -133,11 +126,17 @@ impl Outcome {
         }
     }
 
-    /// One summary line, e.g. `4 runs: 3 completed (1 already done), 1 failed, 0 pending`.
+    /// One summary line, e.g. `4 runs: 3 completed (1 already done), 1 failed, 0 pending`
+    /// (the parenthesis only when runs were skipped).
     pub fn line(&self) -> String {
+        let done = if self.skipped > 0 {
+            format!(" ({} already done)", self.skipped)
+        } else {
+            String::new()
+        };
         format!(
-            "{} runs: {} completed ({} already done), {} failed, {} pending",
-            self.total, self.completed, self.skipped, self.failed, self.pending
+            "{} runs: {} completed{done}, {} failed, {} pending",
+            self.total, self.completed, self.failed, self.pending
         )
     }
 }

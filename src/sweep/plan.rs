@@ -4,6 +4,7 @@
 
 use super::spec::{canonical_value, SweepSpec};
 use super::SweepError;
+use crate::error::SceneError;
 use crate::scene::Scene;
 
 /// One planned run.
@@ -66,11 +67,13 @@ pub fn run_name(params: &[(String, String)], replicate: u64) -> String {
 /// value. `run.threads` is set to 1 unless the sweep sets or sweeps it.
 pub fn plan(spec: &SweepSpec) -> Result<Vec<PlannedRun>, SweepError> {
     let scene_file = spec.scene.display().to_string();
-    let text = std::fs::read_to_string(&spec.scene).map_err(|e| SweepError::Invalid {
-        file: spec.file.clone(),
-        key: "scene".into(),
-        value: format!("\"{scene_file}\""),
-        allowed: format!("cannot read the scene: {e}"),
+    let text = std::fs::read_to_string(&spec.scene).map_err(|e| {
+        SweepError::File(SceneError::Invalid {
+            file: spec.file.clone(),
+            key: "scene".into(),
+            value: format!("\"{scene_file}\""),
+            allowed: format!("cannot read the scene: {e}"),
+        })
     })?;
     let user_threads = spec
         .set
@@ -148,14 +151,14 @@ pub fn plan(spec: &SweepSpec) -> Result<Vec<PlannedRun>, SweepError> {
     let mut names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
     names.sort_unstable();
     if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
-        return Err(SweepError::Invalid {
+        return Err(SweepError::File(SceneError::Invalid {
             file: spec.file.clone(),
             key: "grid".into(),
             value: w[0].to_string(),
             allowed: "two grid points give the same run folder name once characters outside \
                       letters, digits and ._+-= are replaced; make the values differ in those"
                 .into(),
-        });
+        }));
     }
     Ok(runs)
 }

@@ -51,8 +51,11 @@ pub fn key_results(dir: &Path, summary: &serde_json::Value) -> Result<Vec<String
     ])
 }
 
-/// (time, height) of the first and last data rows of `timeseries.csv`.
-fn first_and_last_rows(path: &Path) -> Result<((f64, f64), (f64, f64)), String> {
+/// (time s, height µm) of one row of `timeseries.csv`.
+type Sample = (f64, f64);
+
+/// The first and last data rows of `timeseries.csv`.
+fn first_and_last_rows(path: &Path) -> Result<(Sample, Sample), String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let mut lines = text.lines();
@@ -64,7 +67,7 @@ fn first_and_last_rows(path: &Path) -> Result<((f64, f64), (f64, f64)), String> 
             .ok_or_else(|| format!("{}: no column {name}", path.display()))
     };
     let (ti, hi) = (col("time")?, col("height")?);
-    let parse = |line: &str| -> Result<(f64, f64), String> {
+    let parse = |line: &str| -> Result<Sample, String> {
         let f: Vec<&str> = line.split(',').collect();
         let get = |i: usize| {
             f.get(i)

@@ -3,6 +3,7 @@
 //! folder; `actinet sweep … --collect` rebuilds the manifest from the folders afterwards.
 
 use super::SweepError;
+use crate::error::SceneError;
 use std::path::Path;
 
 /// Job settings of the array (flags of `actinet sweep --slurm`).
@@ -25,11 +26,13 @@ pub struct SlurmSettings {
 impl SlurmSettings {
     /// Checks the flags, naming the one that is wrong.
     pub fn check(&self) -> Result<(), SweepError> {
-        let fail = |key: &str, value: &str, allowed: &str| SweepError::Invalid {
-            file: "actinet sweep".into(),
-            key: key.into(),
-            value: value.into(),
-            allowed: allowed.into(),
+        let fail = |key: &str, value: &str, allowed: &str| {
+            SweepError::File(SceneError::Invalid {
+                file: "actinet sweep".into(),
+                key: key.into(),
+                value: value.into(),
+                allowed: allowed.into(),
+            })
         };
         let t = &self.time;
         if t.is_empty()

@@ -2,6 +2,7 @@
 //! overrides (`[set]`) and lists of values per scene key (`[grid]`), with strict validation.
 
 use super::SweepError;
+use crate::error::SceneError;
 use std::path::{Path, PathBuf};
 
 /// Most replicates per grid point (a typo guard, not a physical limit).
@@ -41,18 +42,20 @@ impl SweepSpec {
     /// Parses and checks sweep TOML text; `file` names it in errors and `base` is the folder
     /// the `scene` path is relative to.
     pub fn from_toml_str(text: &str, file: &str, base: &Path) -> Result<SweepSpec, SweepError> {
-        let fail = |key: &str, value: String, allowed: String| SweepError::Invalid {
-            file: file.to_string(),
-            key: key.to_string(),
-            value,
-            allowed,
+        let fail = |key: &str, value: String, allowed: String| {
+            SweepError::File(SceneError::Invalid {
+                file: file.to_string(),
+                key: key.to_string(),
+                value,
+                allowed,
+            })
         };
-        let table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| SweepError::Parse {
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            SweepError::File(SceneError::Parse {
                 file: file.to_string(),
                 message: crate::scene::one_line(&e.to_string()),
-            })?;
+            })
+        })?;
         for (k, v) in &table {
             if !TOP_KEYS.contains(&k.as_str()) {
                 return Err(fail(
@@ -221,12 +224,12 @@ fn flatten(
             format!("{prefix}.{k}")
         };
         if key.split('.').any(|p| p.trim().is_empty()) {
-            return Err(SweepError::Invalid {
+            return Err(SweepError::File(SceneError::Invalid {
                 file: file.to_string(),
                 key: format!("{section}.\"{key}\""),
                 value: short(v),
                 allowed: "malformed dotted key; write scene keys as \"lid.stress\"".into(),
-            });
+            }));
         }
         match v {
             toml::Value::Table(inner) => out.extend(flatten(inner, &key, section, file)?),
