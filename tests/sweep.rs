@@ -375,3 +375,18 @@ fn sweep_flags_are_checked() {
     );
     assert!(!Path::new(&dir.join("x")).exists());
 }
+
+#[test]
+fn shipped_sweep_files_are_valid() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let o = actinet(&["sweep", s(&path), "--out", "/nonexistent", "--dry-run"]);
+            assert_success(&o);
+            n += 1;
+        }
+    }
+    assert!(n > 0, "no sweep files in {}", dir.display());
+}
