@@ -81,11 +81,7 @@ pub fn plan(spec: &SweepSpec) -> Result<Vec<PlannedRun>, SweepError> {
         .map(|(k, _)| k)
         .chain(spec.grid.iter().map(|(k, _)| k))
         .any(|k| k == "run.threads");
-    let mut fixed: Vec<String> = spec
-        .set
-        .iter()
-        .map(|(k, v)| format!("{k}={}", toml_text(v)))
-        .collect();
+    let mut fixed: Vec<String> = spec.set.iter().map(|(k, v)| format!("{k}={v}")).collect();
     if !user_threads {
         fixed.push("run.threads=1".into());
     }
@@ -117,7 +113,7 @@ pub fn plan(spec: &SweepSpec) -> Result<Vec<PlannedRun>, SweepError> {
             .map(|(k, v)| ((*k).clone(), canonical_value(v)))
             .collect();
         let mut overrides = fixed.clone();
-        overrides.extend(values.iter().map(|(k, v)| format!("{k}={}", toml_text(v))));
+        overrides.extend(values.iter().map(|(k, v)| format!("{k}={v}")));
         let point = if params.is_empty() {
             "(no grid)".to_string()
         } else {
@@ -161,15 +157,6 @@ pub fn plan(spec: &SweepSpec) -> Result<Vec<PlannedRun>, SweepError> {
         }));
     }
     Ok(runs)
-}
-
-/// A value as TOML source text, for `--set KEY=VALUE`.
-fn toml_text(v: &toml::Value) -> String {
-    match v {
-        toml::Value::Float(f) if f.is_infinite() => if *f > 0.0 { "inf" } else { "-inf" }.into(),
-        toml::Value::Float(f) if f.is_nan() => "nan".into(),
-        other => other.to_string(),
-    }
 }
 
 #[cfg(test)]
