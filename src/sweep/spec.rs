@@ -241,8 +241,8 @@ fn flatten(
 }
 
 /// The canonical text of a value, used in run names, seeds and manifest columns: numbers by
-/// their value (`100`, `100.0` and `1e2` are all `100`; `inf`), strings without quotes,
-/// arrays as `[a,b,c]`.
+/// their value (`100`, `100.0` and `1e2` are all `100`; `0.25`, `1e-7`, `1e20`, `inf`), strings
+/// without quotes, arrays as `[a,b,c]`.
 pub fn canonical_value(v: &toml::Value) -> String {
     match v {
         toml::Value::Integer(i) => i.to_string(),
@@ -250,7 +250,8 @@ pub fn canonical_value(v: &toml::Value) -> String {
             if f.fract() == 0.0 && f.abs() < 9.007_199_254_740_992e15 {
                 format!("{}", *f as i64)
             } else {
-                format!("{f}")
+                // shortest round-trip digits, exponent form for very small or large values
+                format!("{f:?}")
             }
         }
         toml::Value::String(s) => s.clone(),
@@ -306,6 +307,8 @@ mod tests {
         assert_eq!(canonical_value(&v("1e2")), "100");
         assert_eq!(canonical_value(&v("0.25")), "0.25");
         assert_eq!(canonical_value(&v("inf")), "inf");
+        assert_eq!(canonical_value(&v("1e-7")), "1e-7");
+        assert_eq!(canonical_value(&v("1e20")), "1e20");
         assert_eq!(canonical_value(&v("[0, 0.5, 1]")), "[0,0.5,1]");
     }
 
