@@ -66,6 +66,16 @@ pub enum RunError {
     /// Output could not be written (full disk, read-only folder, ...).
     #[error("cannot write {path}: {reason}")]
     Output { path: PathBuf, reason: String },
+    /// A checkpoint that cannot be resumed (missing, torn, foreign, or the run is over).
+    #[error("cannot resume from {path}: {reason}")]
+    Checkpoint { path: PathBuf, reason: String },
+    /// A command-line argument outside its allowed range.
+    #[error("{arg} {value}: {allowed}")]
+    Argument {
+        arg: String,
+        value: String,
+        allowed: String,
+    },
 }
 
 impl RunError {

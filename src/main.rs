@@ -1,6 +1,6 @@
-//! The `actinet` command line: `run` and `check` (see `../shared/SCENE.md` and the README).
+//! The `actinet` command line: `run`, `resume` and `check` (see `../shared/SCENE.md` and the README).
 
-use actinet::run::{run, RunOptions};
+use actinet::run::{report_line, resume, run, RunOptions};
 use actinet::scene::Scene;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -32,6 +32,17 @@ enum Command {
         /// Write into a folder that already holds a run.
         #[arg(long)]
         force: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Write checkpoint.json every SECONDS of simulated time (see `actinet resume`).
+        #[arg(long, value_name = "SECONDS")]
+        checkpoint_every: Option<f64>,
+    },
+    /// Continue a killed run from the last checkpoint in its output folder.
+    Resume {
+        /// Output folder of a run started with --checkpoint-every.
+        dir: PathBuf,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -73,6 +84,7 @@ fn execute(cmd: Command) -> Result<(), String> {
             set,
             force,
             quiet,
+            checkpoint_every,
         } => {
             let (s, warnings) = Scene::load(&scene, &set).map_err(|e| e.to_string())?;
             if out.join("summary.json").exists() && !force {
@@ -84,18 +96,20 @@ fn execute(cmd: Command) -> Result<(), String> {
             for w in &warnings {
                 eprintln!("actinet: warning: {}: {}", w.key, w.message);
             }
-            let summary = run(s, warnings, &out, &RunOptions { progress: !quiet })
-                .map_err(|e| e.to_string())?;
+            let opts = RunOptions {
+                progress: !quiet,
+                checkpoint_every,
+            };
+            let summary = run(s, warnings, &out, &opts).map_err(|e| e.to_string())?;
             if !quiet {
-                eprintln!(
-                    "actinet: {} steps in {:.1} s ({:.2} µs per vertex-step); N = {}, h = {:.4} µm -> {}",
-                    summary.steps,
-                    summary.wall_time_s,
-                    summary.us_per_vertex_step,
-                    summary.final_state.filaments,
-                    summary.final_state.height,
-                    out.display()
-                );
+                eprintln!("{}", report_line(&summary, &out));
+            }
+            Ok(())
+        }
+        Command::Resume { dir, quiet } => {
+            let summary = resume(&dir, !quiet).map_err(|e| e.to_string())?;
+            if !quiet {
+                eprintln!("{}", report_line(&summary, &dir));
             }
             Ok(())
         }

@@ -1,7 +1,10 @@
-//! `actinet run`: a scene from t = 0 to `run.duration`, writing the files of SCENE.md.
+//! `actinet run`: a scene from t = 0 to `run.duration`, writing the files of SCENE.md, with
+//! optional checkpoints that `actinet resume` continues from ([`crate::checkpoint`]).
 
+use crate::checkpoint::{self, RunState};
 use crate::engine::Simulation;
 use crate::error::RunError;
+use crate::output::atomic::write_atomic;
 use crate::output::{PositionsWriter, Summary, TimeseriesWriter};
 use crate::scene::{Scene, Warning};
 use std::path::Path;
@@ -12,6 +15,25 @@ use std::time::Instant;
 pub struct RunOptions {
     /// Show a progress bar on stderr when it is a terminal.
     pub progress: bool,
+    /// Write a checkpoint every this many seconds of simulated time (`--checkpoint-every`).
+    pub checkpoint_every: Option<f64>,
+}
+
+/// The files a run appends to.
+pub(crate) struct Outputs {
+    pub series: TimeseriesWriter,
+    pub positions: Option<PositionsWriter>,
+}
+
+impl Outputs {
+    /// Writes the rows of one sample.
+    fn sample(&mut self, sim: &Simulation) -> Result<(), RunError> {
+        self.series.write(&sim.observables())?;
+        if let Some(p) = self.positions.as_mut() {
+            p.write(sim.time(), &sim.world)?;
+        }
+        Ok(())
+    }
 }
 
 /// Runs `scene` into `dir` (created if needed). On a numerical failure the files written so
@@ -22,39 +44,138 @@ pub fn run(
     dir: &Path,
     opts: &RunOptions,
 ) -> Result<Summary, RunError> {
+    let checkpoint_steps = opts
+        .checkpoint_every
+        .map(|s| checkpoint::interval_steps(s, scene.run.dt))
+        .transpose()?;
     std::fs::create_dir_all(dir).map_err(|e| RunError::output(dir, e))?;
-    let scene_path = dir.join("scene.toml");
-    std::fs::write(&scene_path, scene.to_resolved_toml())
-        .map_err(|e| RunError::output(&scene_path, e))?;
-
-    let steps = scene.steps();
-    let every = scene.sample_every();
+    // a checkpoint of an earlier run in this folder (--force) must never be resumed into this one
+    checkpoint::remove(dir)?;
+    let scene_toml = scene.to_resolved_toml();
+    write_atomic(&dir.join("scene.toml"), scene_toml.as_bytes())?;
     let want_positions = scene.output.positions;
-    let seed = scene.run.seed.0;
-    let threads = scene.run.threads;
-    let mut sim = Simulation::new(scene);
-    let mut series = TimeseriesWriter::create(dir)?;
-    let mut positions = if want_positions {
-        Some(PositionsWriter::create(dir)?)
-    } else {
-        None
+    let sim = Simulation::new(scene);
+    let mut out = Outputs {
+        series: TimeseriesWriter::create(dir)?,
+        positions: if want_positions {
+            Some(PositionsWriter::create(dir)?)
+        } else {
+            None
+        },
     };
-    series.write(&sim.observables())?;
-    if let Some(p) = positions.as_mut() {
-        p.write(sim.time(), &sim.world)?;
+    out.sample(&sim)?;
+    let state = Progress {
+        scene_toml,
+        warnings,
+        checkpoint_steps,
+        wall_before: 0.0,
+    };
+    if checkpoint_steps.is_some() {
+        state.checkpoint(dir, &sim, &mut out, 0.0)?;
     }
-    let bar = progress_bar(opts.progress, steps);
+    drive(sim, out, state, dir, opts.progress)
+}
+
+/// Continues the run in `dir` from its last checkpoint (`actinet resume`): the outputs end up
+/// byte-identical to those of a run that was never interrupted (wall times aside).
+pub fn resume(dir: &Path, progress: bool) -> Result<Summary, RunError> {
+    let (scene, state) = checkpoint::load_for_resume(dir)?;
+    let RunState {
+        world,
+        counters,
+        last,
+        timeseries_bytes,
+        positions_bytes,
+        wall_time_s,
+        warnings,
+        checkpoint_steps,
+        scene_toml,
+    } = state;
+    let want_positions = scene.output.positions;
+    if want_positions != positions_bytes.is_some() {
+        return Err(checkpoint::refused(
+            dir,
+            "the checkpoint and the scene disagree about output.positions",
+        ));
+    }
+    let sim = Simulation::from_state(scene, world, counters, last);
+    let out = Outputs {
+        series: TimeseriesWriter::reopen(dir, timeseries_bytes)?,
+        positions: match positions_bytes {
+            Some(len) => Some(PositionsWriter::reopen(dir, len)?),
+            None => None,
+        },
+    };
+    let state = Progress {
+        scene_toml,
+        warnings,
+        checkpoint_steps: Some(checkpoint_steps),
+        wall_before: wall_time_s,
+    };
+    drive(sim, out, state, dir, progress)
+}
+
+/// What the run loop carries besides the simulation and the files.
+struct Progress {
+    scene_toml: String,
+    warnings: Vec<Warning>,
+    checkpoint_steps: Option<u64>,
+    /// Wall time spent before this process took over (s).
+    wall_before: f64,
+}
+
+impl Progress {
+    fn checkpoint(
+        &self,
+        dir: &Path,
+        sim: &Simulation,
+        out: &mut Outputs,
+        wall: f64,
+    ) -> Result<(), RunError> {
+        let positions_bytes = match out.positions.as_mut() {
+            Some(p) => Some(p.durable_len()?),
+            None => None,
+        };
+        let state = RunState {
+            world: sim.world.clone(),
+            counters: sim.counters(),
+            last: sim.last_report(),
+            timeseries_bytes: out.series.durable_len()?,
+            positions_bytes,
+            wall_time_s: self.wall_before + wall,
+            warnings: self.warnings.clone(),
+            checkpoint_steps: self.checkpoint_steps.unwrap_or(0),
+            scene_toml: self.scene_toml.clone(),
+        };
+        checkpoint::write(dir, &state)
+    }
+}
+
+/// The step loop from the simulation's current step to the end, then `summary.json`.
+fn drive(
+    mut sim: Simulation,
+    mut out: Outputs,
+    state: Progress,
+    dir: &Path,
+    progress: bool,
+) -> Result<Summary, RunError> {
+    let steps = sim.scene().steps();
+    let every = sim.scene().sample_every();
+    let first = sim.world.step + 1;
+    let bar = progress_bar(progress, steps, first - 1);
     let started = Instant::now();
     let mut failure = None;
-    for k in 1..=steps {
+    for k in first..=steps {
         if let Err(e) = sim.step() {
             failure = Some(e);
             break;
         }
         if k % every == 0 || k == steps {
-            series.write(&sim.observables())?;
-            if let Some(p) = positions.as_mut() {
-                p.write(sim.time(), &sim.world)?;
+            out.sample(&sim)?;
+        }
+        if let Some(c) = state.checkpoint_steps {
+            if k % c == 0 && k < steps {
+                state.checkpoint(dir, &sim, &mut out, started.elapsed().as_secs_f64())?;
             }
         }
         if let Some(b) = &bar {
@@ -71,23 +192,38 @@ pub fn run(
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let wall = started.elapsed().as_secs_f64();
-    series.finish()?;
-    if let Some(p) = positions {
+    let wall = state.wall_before + started.elapsed().as_secs_f64();
+    out.series.finish()?;
+    if let Some(p) = out.positions {
         p.finish()?;
     }
+    let summary = summarise(&sim, failure.as_ref(), wall, state.warnings);
+    summary.write(dir)?;
+    match failure {
+        Some(e) => Err(e.into()),
+        None => Ok(summary),
+    }
+}
+
+fn summarise(
+    sim: &Simulation,
+    failure: Option<&crate::error::NumericsError>,
+    wall: f64,
+    warnings: Vec<Warning>,
+) -> Summary {
     let counters = sim.counters();
-    let summary = Summary {
+    let per = |n: u64, d: u64| if d > 0 { n as f64 / d as f64 } else { 0.0 };
+    Summary {
         status: if failure.is_some() {
             "failed"
         } else {
             "completed"
         }
         .into(),
-        error: failure.as_ref().map(|e| e.to_string()),
+        error: failure.map(|e| e.to_string()),
         actinet_version: crate::VERSION.into(),
-        seed,
-        threads,
+        seed: sim.scene().run.seed.0,
+        threads: sim.scene().run.threads,
         wall_time_s: wall,
         steps: sim.world.step,
         simulated_time_s: sim.time(),
@@ -98,26 +234,27 @@ pub fn run(
         },
         final_state: sim.observables(),
         counters,
-        mean_solves_per_step: if counters.steps > 0 {
-            counters.solves as f64 / counters.steps as f64
-        } else {
-            0.0
-        },
-        mean_cg_iterations_per_step: if counters.steps > 0 {
-            counters.cg_iterations as f64 / counters.steps as f64
-        } else {
-            0.0
-        },
+        mean_solves_per_step: per(counters.solves, counters.steps),
+        mean_cg_iterations_per_step: per(counters.cg_iterations, counters.steps),
+        mean_cg_iterations_per_solve: per(counters.cg_iterations, counters.solves),
         warnings,
-    };
-    summary.write(dir)?;
-    match failure {
-        Some(e) => Err(e.into()),
-        None => Ok(summary),
     }
 }
 
-fn progress_bar(enabled: bool, steps: u64) -> Option<indicatif::ProgressBar> {
+/// The line `actinet run` and `actinet resume` print at the end.
+pub fn report_line(summary: &Summary, dir: &Path) -> String {
+    format!(
+        "actinet: {} steps in {:.1} s ({:.2} µs per vertex-step); N = {}, h = {:.4} µm -> {}",
+        summary.steps,
+        summary.wall_time_s,
+        summary.us_per_vertex_step,
+        summary.final_state.filaments,
+        summary.final_state.height,
+        dir.display()
+    )
+}
+
+fn progress_bar(enabled: bool, steps: u64, at: u64) -> Option<indicatif::ProgressBar> {
     use std::io::IsTerminal;
     if !enabled || !std::io::stderr().is_terminal() {
         return None;
@@ -130,5 +267,6 @@ fn progress_bar(enabled: bool, steps: u64) -> Option<indicatif::ProgressBar> {
         .expect("template")
         .progress_chars("=> "),
     );
+    bar.set_position(at);
     Some(bar)
 }

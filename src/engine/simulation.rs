@@ -17,7 +17,7 @@ use crate::physics::{drag, ratchet};
 use crate::scene::Scene;
 use crate::solver::cg::CgParams;
 use nalgebra::Vector3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A vertex moving further than this in one step (µm) means the run went unstable.
 pub const RUNAWAY_DISPLACEMENT: f64 = 1.0;
@@ -52,7 +52,7 @@ pub struct Observables {
 }
 
 /// Health and cost counters over the whole run (reported in `summary.json`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Counters {
     /// Steps taken.
     pub steps: u64,
@@ -87,7 +87,7 @@ pub struct Counters {
 }
 
 /// What one step measured.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct StepReport {
     /// σ_top at the end-of-step positions (Pa).
     pub lid_stress: f64,
@@ -196,6 +196,21 @@ impl Simulation {
             counters: Counters::default(),
         };
         sim.last = sim.measure_walls();
+        sim
+    }
+
+    /// Continues from a checkpoint: the world plus the state outside it that decides future
+    /// outputs (the counters of `summary.json` and the wall stresses of the last step, which
+    /// were measured before the lid moved and so cannot be recomputed).
+    pub fn from_state(
+        scene: Scene,
+        world: World,
+        counters: Counters,
+        last: StepReport,
+    ) -> Simulation {
+        let mut sim = Self::from_world(scene, world);
+        sim.counters = counters;
+        sim.last = last;
         sim
     }
 

@@ -2,6 +2,7 @@
 //! `summary.json`. Floats are written in Rust's shortest round-trip form, so the files are
 //! exact and diffable.
 
+pub mod atomic;
 pub mod summary;
 pub mod timeseries;
 

@@ -36,6 +36,8 @@ pub struct Summary {
     pub mean_solves_per_step: f64,
     /// Mean conjugate-gradient iterations per step (0 when no coupling crosses filaments).
     pub mean_cg_iterations_per_step: f64,
+    /// Mean conjugate-gradient iterations per linear solve.
+    pub mean_cg_iterations_per_solve: f64,
     /// Warnings about the scene and the run.
     pub warnings: Vec<Warning>,
 }
@@ -43,10 +45,7 @@ pub struct Summary {
 impl Summary {
     /// Writes `summary.json` atomically (temporary file, then rename).
     pub fn write(&self, dir: &Path) -> Result<(), RunError> {
-        let path = dir.join("summary.json");
-        let tmp = dir.join("summary.json.tmp");
         let text = serde_json::to_string_pretty(self).expect("summary serialises");
-        std::fs::write(&tmp, text + "\n").map_err(|e| RunError::output(&tmp, e))?;
-        std::fs::rename(&tmp, &path).map_err(|e| RunError::output(&path, e))
+        super::atomic::write_atomic(&dir.join("summary.json"), (text + "\n").as_bytes())
     }
 }

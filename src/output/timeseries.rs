@@ -4,7 +4,7 @@ use crate::engine::simulation::Observables;
 use crate::error::RunError;
 use crate::model::World;
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 /// Column names of `timeseries.csv`, in order.
@@ -23,30 +23,98 @@ pub const TIMESERIES_COLUMNS: [&str; 12] = [
     "nucleators_branched",
 ];
 
-/// Appends one row per sample to `timeseries.csv`, flushed as it is written.
-pub struct TimeseriesWriter {
+/// An output file that grows by whole rows; it can be cut back to a recorded length and
+/// continued (a resumed run), and tells its durable length (a checkpoint).
+struct Appender {
     path: PathBuf,
     out: BufWriter<File>,
 }
 
-impl TimeseriesWriter {
-    /// Creates the file and writes the header.
-    pub fn create(dir: &Path) -> Result<Self, RunError> {
-        let path = dir.join("timeseries.csv");
+impl Appender {
+    /// Creates (truncates) `path` and writes `header` as its first line.
+    fn create(path: PathBuf, header: &str) -> Result<Self, RunError> {
         let file = File::create(&path).map_err(|e| RunError::output(&path, e))?;
-        let mut w = TimeseriesWriter {
+        let mut a = Appender {
             path,
             out: BufWriter::new(file),
         };
-        let header = TIMESERIES_COLUMNS.join(",");
-        writeln!(w.out, "{header}").map_err(|e| RunError::output(&w.path, e))?;
-        Ok(w)
+        writeln!(a.out, "{header}").map_err(|e| RunError::output(&a.path, e))?;
+        Ok(a)
+    }
+
+    /// Opens an existing `path`, cuts it back to `len` bytes (the rows a kill left after the
+    /// checkpoint go) and continues there. A file shorter than `len` lost rows the checkpoint
+    /// counts: an error, never a silent gap.
+    fn reopen(path: PathBuf, len: u64) -> Result<Self, RunError> {
+        let mut file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(&path)
+            .map_err(|e| RunError::output(&path, e))?;
+        let have = file
+            .metadata()
+            .map_err(|e| RunError::output(&path, e))?
+            .len();
+        if have < len {
+            return Err(RunError::output(
+                &path,
+                format!(
+                    "it holds {have} bytes but the checkpoint recorded {len}: rows written                      before the checkpoint are missing"
+                ),
+            ));
+        }
+        file.set_len(len)
+            .and_then(|()| file.seek(SeekFrom::Start(len)).map(|_| ()))
+            .map_err(|e| RunError::output(&path, e))?;
+        Ok(Appender {
+            path,
+            out: BufWriter::new(file),
+        })
+    }
+
+    fn flush(&mut self) -> Result<(), RunError> {
+        self.out
+            .flush()
+            .map_err(|e| RunError::output(&self.path, e))
+    }
+
+    /// Flushes, syncs the data to disk and returns the file length (bytes).
+    fn durable_len(&mut self) -> Result<u64, RunError> {
+        self.flush()?;
+        let file = self.out.get_mut();
+        file.sync_data()
+            .and_then(|()| file.stream_position())
+            .map_err(|e| RunError::output(&self.path, e))
+    }
+
+    /// Flushes to disk, reporting any write error.
+    fn finish(mut self) -> Result<(), RunError> {
+        self.flush()?;
+        self.out
+            .get_ref()
+            .sync_all()
+            .map_err(|e| RunError::output(&self.path, e))
+    }
+}
+
+/// Appends one row per sample to `timeseries.csv`, flushed as it is written.
+pub struct TimeseriesWriter(Appender);
+
+impl TimeseriesWriter {
+    /// Creates the file and writes the header.
+    pub fn create(dir: &Path) -> Result<Self, RunError> {
+        Appender::create(dir.join("timeseries.csv"), &TIMESERIES_COLUMNS.join(",")).map(Self)
+    }
+
+    /// Continues an existing file after its first `len` bytes (see [`Self::durable_len`]).
+    pub fn reopen(dir: &Path, len: u64) -> Result<Self, RunError> {
+        Appender::reopen(dir.join("timeseries.csv"), len).map(Self)
     }
 
     /// Writes one row.
     pub fn write(&mut self, o: &Observables) -> Result<(), RunError> {
+        let a = &mut self.0;
         writeln!(
-            self.out,
+            a.out,
             "{},{},{},{},{},{},{},{},{},{},{},{}",
             o.time,
             o.height,
@@ -61,60 +129,56 @@ impl TimeseriesWriter {
             o.nucleators_bound,
             o.nucleators_branched
         )
-        .map_err(|e| RunError::output(&self.path, e))?;
+        .map_err(|e| RunError::output(&a.path, e))?;
         // flushed per row, so a long run can be followed (`tail -f`) and a killed one keeps
         // every sample it reached
-        self.out
-            .flush()
-            .map_err(|e| RunError::output(&self.path, e))
+        a.flush()
+    }
+
+    /// Bytes written so far, synced to disk (what a checkpoint records).
+    pub fn durable_len(&mut self) -> Result<u64, RunError> {
+        self.0.durable_len()
     }
 
     /// Flushes to disk, reporting any write error.
     pub fn finish(self) -> Result<(), RunError> {
-        flush_and_sync(self.out, &self.path)
+        self.0.finish()
     }
 }
 
 /// Appends every vertex at every sample to `positions.csv`.
-pub struct PositionsWriter {
-    path: PathBuf,
-    out: BufWriter<File>,
-}
+pub struct PositionsWriter(Appender);
 
 impl PositionsWriter {
     /// Creates the file and writes the header `time,filament,vertex,x,y,z`.
     pub fn create(dir: &Path) -> Result<Self, RunError> {
-        let path = dir.join("positions.csv");
-        let file = File::create(&path).map_err(|e| RunError::output(&path, e))?;
-        let mut w = PositionsWriter {
-            path,
-            out: BufWriter::new(file),
-        };
-        writeln!(w.out, "time,filament,vertex,x,y,z").map_err(|e| RunError::output(&w.path, e))?;
-        Ok(w)
+        Appender::create(dir.join("positions.csv"), "time,filament,vertex,x,y,z").map(Self)
+    }
+
+    /// Continues an existing file after its first `len` bytes (see [`Self::durable_len`]).
+    pub fn reopen(dir: &Path, len: u64) -> Result<Self, RunError> {
+        Appender::reopen(dir.join("positions.csv"), len).map(Self)
     }
 
     /// Writes all vertices of `world` at time `time`; vertex 0 is the minus end.
     pub fn write(&mut self, time: f64, world: &World) -> Result<(), RunError> {
+        let a = &mut self.0;
         for f in &world.filaments {
             for (k, p) in world.positions[f.range()].iter().enumerate() {
-                writeln!(self.out, "{time},{},{k},{},{},{}", f.id, p.x, p.y, p.z)
-                    .map_err(|e| RunError::output(&self.path, e))?;
+                writeln!(a.out, "{time},{},{k},{},{},{}", f.id, p.x, p.y, p.z)
+                    .map_err(|e| RunError::output(&a.path, e))?;
             }
         }
         Ok(())
     }
 
+    /// Bytes written so far, synced to disk (what a checkpoint records).
+    pub fn durable_len(&mut self) -> Result<u64, RunError> {
+        self.0.durable_len()
+    }
+
     /// Flushes to disk, reporting any write error.
     pub fn finish(self) -> Result<(), RunError> {
-        flush_and_sync(self.out, &self.path)
+        self.0.finish()
     }
-}
-
-/// Flushes a buffered file and syncs it to disk, naming the file in any error.
-fn flush_and_sync(mut out: BufWriter<File>, path: &Path) -> Result<(), RunError> {
-    out.flush().map_err(|e| RunError::output(path, e))?;
-    out.get_ref()
-        .sync_all()
-        .map_err(|e| RunError::output(path, e))
 }

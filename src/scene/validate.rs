@@ -5,7 +5,7 @@
 use super::*;
 
 /// A non-fatal remark about a scene (printed by `actinet check`, kept in `summary.json`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Warning {
     /// Dotted key the warning is about.
     pub key: String,
