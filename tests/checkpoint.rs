@@ -1,0 +1,308 @@
+//! Checkpoints through the built binary: a branched network under a lid (nucleators, steric
+//! contacts, positions.csv) killed with SIGKILL at seeded-random instants and resumed — also
+//! killed again while resuming — ends with outputs byte-identical to a run never interrupted;
+//! damaged, foreign and other-scene checkpoints and finished runs are refused with a clear
+//! error; a read-only folder and a full disk are errors.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_actinet");
+
+/// A fresh directory under the system temp dir, removed on drop.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(tag: &str) -> Scratch {
+        let path = std::env::temp_dir().join(format!("actinet-ckpt-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&path);
+        std::fs::create_dir_all(&path).unwrap();
+        Scratch(path)
+    }
+
+    fn join(&self, p: &str) -> PathBuf {
+        self.0.join(p)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// The reference scene shrunk to a 0.2 µm piston for 0.3 s (600 steps, about 1 s of wall
+/// time here): nucleators branch, filaments touch (steric) and push the lid.
+fn run_args(out: &Path, seed: u64) -> Vec<String> {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/piston.toml");
+    let mut a: Vec<String> = vec![
+        "run".into(),
+        scene.display().to_string(),
+        "--out".into(),
+        out.display().to_string(),
+        "--quiet".into(),
+        // not a multiple of the 0.01 s sample interval, so that kills leave rows written after
+        // the last checkpoint, which resume must cut away
+        "--checkpoint-every".into(),
+        "0.025".into(),
+    ];
+    for s in [
+        "piston.radius=0.2".to_string(),
+        "run.duration=0.3".to_string(),
+        format!("run.seed={seed}"),
+        "output.positions=true".to_string(),
+    ] {
+        a.push("--set".into());
+        a.push(s);
+    }
+    a
+}
+
+fn actinet<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .output()
+        .expect("start actinet")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Starts `args`, sends SIGKILL after `after`; true when it was killed (false: it finished).
+fn kill_after<S: AsRef<std::ffi::OsStr>>(args: &[S], after: Duration) -> bool {
+    let mut child = Command::new(BIN)
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start actinet");
+    let start = Instant::now();
+    while start.elapsed() < after {
+        if let Some(status) = child.try_wait().unwrap() {
+            assert!(status.success(), "run failed before the kill: {status:?}");
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    child.wait().unwrap();
+    true
+}
+
+/// The files that must be identical, with `summary.json` less its wall-clock fields.
+fn outputs(dir: &Path) -> Vec<(String, String)> {
+    let read = |n: &str| {
+        std::fs::read_to_string(dir.join(n))
+            .unwrap_or_else(|e| panic!("{}/{n}: {e}", dir.display()))
+    };
+    let summary: String = read("summary.json")
+        .lines()
+        .filter(|l| !l.contains("\"wall_time_s\"") && !l.contains("\"us_per_vertex_step\""))
+        .collect::<Vec<_>>()
+        .join("\n");
+    vec![
+        ("scene.toml".into(), read("scene.toml")),
+        ("timeseries.csv".into(), read("timeseries.csv")),
+        ("positions.csv".into(), read("positions.csv")),
+        ("summary.json".into(), summary),
+    ]
+}
+
+fn assert_same_outputs(a: &Path, b: &Path, what: &str) {
+    for ((name, x), (_, y)) in outputs(a).into_iter().zip(outputs(b)) {
+        assert!(
+            x == y,
+            "{what}: {name} differs from the uninterrupted run ({} vs {} bytes)",
+            x.len(),
+            y.len()
+        );
+    }
+}
+
+/// xorshift64*: seeded kill instants, reproducible from run to run.
+fn next_uniform(state: &mut u64) -> f64 {
+    *state ^= *state >> 12;
+    *state ^= *state << 25;
+    *state ^= *state >> 27;
+    (state.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// Resumes `dir` until the run completes, killing the first resume after `second_kill` when
+/// given. A kill that came before the first checkpoint must be reported as such; the run is
+/// then started again (what a user would do). A run that was not killed must be refused as
+/// completed.
+fn finish(dir: &Path, seed: u64, was_killed: bool, second_kill: Option<Duration>) {
+    if !was_killed {
+        let o = actinet(&["resume", dir.to_str().unwrap(), "--quiet"]);
+        assert!(stderr(&o).contains("already completed"), "{}", stderr(&o));
+        return;
+    }
+    if let Some(after) = second_kill {
+        kill_after(&["resume", dir.to_str().unwrap(), "--quiet"], after);
+    }
+    let o = actinet(&["resume", dir.to_str().unwrap(), "--quiet"]);
+    if o.status.success() {
+        return;
+    }
+    let e = stderr(&o);
+    assert!(e.contains("no checkpoint.json"), "resume failed: {e}");
+    let again = actinet(&run_args(dir, seed));
+    assert!(again.status.success(), "{}", stderr(&again));
+}
+
+#[test]
+fn killed_and_resumed_runs_equal_an_uninterrupted_one() {
+    let tmp = Scratch::new("kill");
+    let seed = 3;
+    let reference = tmp.join("reference");
+    let started = Instant::now();
+    let o = actinet(&run_args(&reference, seed));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let full = started.elapsed();
+    // the scene is what it claims: branched, touching, under the lid
+    let summary = std::fs::read_to_string(reference.join("summary.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    assert!(v["final_state"]["nucleators_branched"].as_u64().unwrap() > 0);
+    assert!(v["counters"]["active_couplings"].as_u64().unwrap() > 0);
+    assert!(v["final_state"]["lid_stress"].as_f64().unwrap() > 0.0);
+
+    let mut rng = 0x9E37_79B9_7F4A_7C15u64;
+    let mut killed = 0;
+    for trial in 0..4 {
+        let dir = tmp.join(&format!("trial{trial}"));
+        let at = full.mul_f64(0.05 + 0.85 * next_uniform(&mut rng));
+        let was_killed = kill_after(&run_args(&dir, seed), at);
+        killed += was_killed as u32;
+        // trials 1 and 3 are killed a second time, while resuming
+        let second = (trial % 2 == 1).then(|| full.mul_f64(0.1 + 0.5 * next_uniform(&mut rng)));
+        finish(&dir, seed, was_killed, second);
+        assert_same_outputs(&reference, &dir, &format!("trial {trial} (kill at {at:?})"));
+    }
+    assert!(
+        killed >= 2,
+        "only {killed} of 4 runs were still running at their kill"
+    );
+}
+
+/// Runs the test scene to completion in `dir` (checkpointing), for the refusal tests.
+fn completed_run(dir: &Path, seed: u64) {
+    let mut args = run_args(dir, seed);
+    let at = args.iter().position(|a| a == "run.duration=0.3").unwrap();
+    args[at] = "run.duration=0.05".into();
+    let o = actinet(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// `actinet resume` fails with one error line containing every `want`.
+fn assert_refused(dir: &Path, wants: &[&str]) {
+    let o = actinet(&["resume", dir.to_str().unwrap()]);
+    let e = stderr(&o);
+    assert!(!o.status.success(), "resume of {} succeeded", dir.display());
+    assert_eq!(e.lines().count(), 1, "{e}");
+    for w in wants {
+        assert!(e.contains(w), "error lacks {w:?}: {e}");
+    }
+}
+
+#[test]
+fn bad_checkpoints_and_finished_runs_are_refused() {
+    let tmp = Scratch::new("refuse");
+    let a = tmp.join("a");
+    completed_run(&a, 1);
+    assert_refused(&a, &["already completed"]);
+    std::fs::remove_file(a.join("summary.json")).unwrap();
+    let good = std::fs::read(a.join("checkpoint.json")).unwrap();
+    let ckpt = a.join("checkpoint.json");
+
+    let mut flipped = good.clone();
+    let n = flipped.len();
+    flipped[n - 20] ^= 0x04;
+    std::fs::write(&ckpt, &flipped).unwrap();
+    assert_refused(&a, &["checkpoint.json", "checksum mismatch"]);
+
+    std::fs::write(&ckpt, &good[..good.len() / 2]).unwrap();
+    assert_refused(&a, &["checkpoint.json", "truncated"]);
+
+    std::fs::write(&ckpt, b"PK\x03\x04 some zip file").unwrap();
+    assert_refused(&a, &["not an actinet checkpoint"]);
+
+    let text = String::from_utf8(good.clone()).unwrap();
+    let other = text.replacen(
+        &format!("\"actinet_version\":\"{}\"", env!("CARGO_PKG_VERSION")),
+        "\"actinet_version\":\"9.9.9\"",
+        1,
+    );
+    std::fs::write(&ckpt, other).unwrap();
+    assert_refused(&a, &["written by actinet 9.9.9"]);
+
+    // a checkpoint of another scene (seed 2) dropped into this run folder
+    let b = tmp.join("b");
+    completed_run(&b, 2);
+    std::fs::copy(b.join("checkpoint.json"), &ckpt).unwrap();
+    assert_refused(&a, &["another scene"]);
+
+    // rows the checkpoint counts are gone from timeseries.csv
+    std::fs::write(&ckpt, &good).unwrap();
+    std::fs::write(a.join("timeseries.csv"), "time\n").unwrap();
+    assert_refused(&a, &["timeseries.csv", "missing"]);
+
+    // no checkpoint at all
+    std::fs::remove_file(&ckpt).unwrap();
+    assert_refused(&a, &["no checkpoint.json"]);
+
+    // --checkpoint-every must be positive
+    let mut args = run_args(&tmp.join("c"), 1);
+    let at = args.iter().position(|x| x == "0.025").unwrap();
+    args[at] = "0".into();
+    let o = actinet(&args);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--checkpoint-every"), "{}", stderr(&o));
+}
+
+/// A folder nothing can be written to: a mode-0555 folder, or sysfs when running as root
+/// (root ignores the mode).
+fn read_only_folder(tmp: &Scratch) -> PathBuf {
+    use std::os::unix::fs::PermissionsExt;
+    let ro = tmp.join("read-only");
+    std::fs::create_dir_all(&ro).unwrap();
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+    if std::fs::write(ro.join("probe"), b"x").is_ok() {
+        PathBuf::from("/sys")
+    } else {
+        ro
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn write_errors_stop_the_run_with_the_file_named() {
+    let tmp = Scratch::new("write");
+    let ro = read_only_folder(&tmp);
+    let o = actinet(&run_args(&ro, 1));
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("cannot write") && e.contains(ro.to_str().unwrap()),
+        "{e}"
+    );
+
+    // a full disk: the output files are /dev/full, which refuses every write (ENOSPC)
+    for name in ["timeseries.csv", "positions.csv"] {
+        let dir = tmp.join(&format!("full-{name}"));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::os::unix::fs::symlink("/dev/full", dir.join(name)).unwrap();
+        let o = actinet(&run_args(&dir, 1));
+        assert!(
+            !o.status.success(),
+            "{name}: the run succeeded on a full disk"
+        );
+        let e = stderr(&o);
+        assert!(
+            e.contains(name) && e.contains("No space left on device"),
+            "{name}: {e}"
+        );
+        assert!(!dir.join("summary.json").exists());
+    }
+}
