@@ -43,9 +43,10 @@ pub enum NumericsError {
     },
     /// The iterative solver did not reach its tolerance.
     #[error(
-        "solver did not converge at t = {time} s (step {step}): residual {residual:e} after \
-         {iterations} iterations (solver.tolerance = {tolerance:e}); try a smaller run.dt or a \
-         larger solver.max_iterations"
+        "solver did not converge at t = {time} s (step {step}): the conjugate gradient over the \
+         filaments coupled by contacts and branch links left residual {residual:e} after \
+         {iterations} iterations (solver.tolerance = {tolerance:e}); likely cause: stiff \
+         couplings for the time step; try a smaller run.dt or a larger solver.max_iterations"
     )]
     NoConvergence {
         time: f64,
