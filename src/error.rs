@@ -41,6 +41,18 @@ pub enum NumericsError {
         cause: String,
         suggested_dt: f64,
     },
+    /// An observable of `timeseries.csv` came out infinite or NaN (it is not written).
+    #[error(
+        "timeseries column {column} = {value} at t = {time} s (step {step}) is not finite; \
+         likely cause: {cause}"
+    )]
+    NonFinite {
+        time: f64,
+        step: u64,
+        column: String,
+        value: f64,
+        cause: String,
+    },
     /// The iterative solver did not reach its tolerance.
     #[error(
         "solver did not converge at t = {time} s (step {step}): the conjugate gradient over the \

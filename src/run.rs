@@ -2,8 +2,9 @@
 //! optional checkpoints that `actinet resume` continues from ([`crate::checkpoint`]).
 
 use crate::checkpoint::{self, RunState};
+use crate::engine::simulation::Observables;
 use crate::engine::Simulation;
-use crate::error::RunError;
+use crate::error::{NumericsError, RunError};
 use crate::output::atomic::write_atomic;
 use crate::output::{PositionsWriter, Summary, TimeseriesWriter};
 use crate::scene::{Scene, Warning};
@@ -26,14 +27,63 @@ pub(crate) struct Outputs {
 }
 
 impl Outputs {
-    /// Writes the rows of one sample.
-    fn sample(&mut self, sim: &Simulation) -> Result<(), RunError> {
-        self.series.write(&sim.observables())?;
+    /// Writes the rows of one sample; an observable that is not finite is not written but
+    /// returned as the error that stops the run (never a silent `inf` or `NaN` in the file).
+    fn sample(&mut self, sim: &Simulation) -> Result<Result<(), NumericsError>, RunError> {
+        let o = sim.observables();
+        if let Some(e) = non_finite(&o, sim.world.step) {
+            return Ok(Err(e));
+        }
+        self.series.write(&o)?;
         if let Some(p) = self.positions.as_mut() {
             p.write(sim.time(), &sim.world)?;
         }
-        Ok(())
+        Ok(Ok(()))
     }
+}
+
+/// The first observable of `o` that is infinite or NaN, as the error naming it and its cause.
+fn non_finite(o: &Observables, step: u64) -> Option<NumericsError> {
+    let columns = [
+        ("time", o.time, "run.duration/run.dt beyond floating point"),
+        ("height", o.height, "a vertex or the lid left every bound"),
+        (
+            "polymer_length",
+            o.polymer_length,
+            "filament lengths overflow",
+        ),
+        ("mean_length", o.mean_length, "filament lengths overflow"),
+        (
+            "density",
+            o.density,
+            "piston area × lid height underflows (piston.radius, piston.initial_height)",
+        ),
+        (
+            "lid_stress",
+            o.lid_stress,
+            "the piston area underflows (piston.radius) or wall forces overflow",
+        ),
+        (
+            "bottom_stress",
+            o.bottom_stress,
+            "the piston area underflows (piston.radius) or wall forces overflow",
+        ),
+        (
+            "drag",
+            o.drag,
+            "medium.viscosity or filament lengths overflow",
+        ),
+    ];
+    columns
+        .into_iter()
+        .find(|(_, v, _)| !v.is_finite())
+        .map(|(column, value, cause)| NumericsError::NonFinite {
+            time: o.time,
+            step,
+            column: column.into(),
+            value,
+            cause: cause.into(),
+        })
 }
 
 /// Runs `scene` into `dir` (created if needed). On a numerical failure the files written so
@@ -55,7 +105,7 @@ pub fn run(
     write_atomic(&dir.join("scene.toml"), scene_toml.as_bytes())?;
     let want_positions = scene.output.positions;
     let sim = Simulation::new(scene);
-    let mut out = Outputs {
+    let out = Outputs {
         series: TimeseriesWriter::create(dir)?,
         positions: if want_positions {
             Some(PositionsWriter::create(dir)?)
@@ -63,17 +113,13 @@ pub fn run(
             None
         },
     };
-    out.sample(&sim)?;
     let state = Progress {
         scene_toml,
         warnings,
         checkpoint_steps,
         wall_before: 0.0,
     };
-    if checkpoint_steps.is_some() {
-        state.checkpoint(dir, &sim, &mut out, 0.0)?;
-    }
-    drive(sim, out, state, dir, opts.progress)
+    drive(sim, out, state, dir, opts.progress, true)
 }
 
 /// Continues the run in `dir` from its last checkpoint (`actinet resume`): the outputs end up
@@ -112,7 +158,7 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Summary, RunError> {
         checkpoint_steps: Some(checkpoint_steps),
         wall_before: wall_time_s,
     };
-    drive(sim, out, state, dir, progress)
+    drive(sim, out, state, dir, progress, false)
 }
 
 /// What the run loop carries besides the simulation and the files.
@@ -151,13 +197,15 @@ impl Progress {
     }
 }
 
-/// The step loop from the simulation's current step to the end, then `summary.json`.
+/// The step loop from the simulation's current step to the end, then `summary.json`; a fresh
+/// run (`initial`) first writes the rows of t = 0 (and checkpoint 0).
 fn drive(
     mut sim: Simulation,
     mut out: Outputs,
     state: Progress,
     dir: &Path,
     progress: bool,
+    initial: bool,
 ) -> Result<Summary, RunError> {
     let steps = sim.scene().steps();
     let every = sim.scene().sample_every();
@@ -165,13 +213,26 @@ fn drive(
     let bar = progress_bar(progress, steps, first - 1);
     let started = Instant::now();
     let mut failure = None;
+    if initial {
+        if let Err(e) = out.sample(&sim)? {
+            failure = Some(e);
+        } else if state.checkpoint_steps.is_some() {
+            state.checkpoint(dir, &sim, &mut out, 0.0)?;
+        }
+    }
     for k in first..=steps {
+        if failure.is_some() {
+            break;
+        }
         if let Err(e) = sim.step() {
             failure = Some(e);
             break;
         }
         if k % every == 0 || k == steps {
-            out.sample(&sim)?;
+            if let Err(e) = out.sample(&sim)? {
+                failure = Some(e);
+                break;
+            }
         }
         if let Some(c) = state.checkpoint_steps {
             if k % c == 0 && k < steps {

@@ -100,7 +100,7 @@ fn scenes(extra: &[&str], piston_extra: &[&str]) -> Vec<(String, Scene)> {
 }
 
 fn run_into(scene: Scene, dir: &Path) {
-    run(scene, Vec::new(), dir, &RunOptions { progress: false })
+    run(scene, Vec::new(), dir, &RunOptions::default())
         .unwrap_or_else(|e| panic!("run into {} failed: {e}", dir.display()));
 }
 

@@ -341,3 +341,44 @@ fn solver_non_convergence_stops_the_run() {
         other => panic!("one CG iteration converged throughout: {other:?}"),
     }
 }
+
+/// A piston so thin that its area underflows (radius 5e-324 µm passes the range check) would
+/// write `inf` stresses: the run stops at t = 0 instead, naming the column and the keys, marks
+/// `summary.json` failed and writes no non-finite row.
+#[test]
+fn a_degenerate_piston_stops_instead_of_writing_inf() {
+    let dir = std::env::temp_dir().join(format!("actinet-extremes-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (scene, w) =
+        Scene::from_toml_with_overrides(BASE, "piston.toml", &["piston.radius=5e-324".into()])
+            .unwrap();
+    let err = actinet::run::run(scene, w, &dir, &Default::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("density = inf") && err.contains("piston.radius"),
+        "{err}"
+    );
+    let series = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    assert_eq!(series.lines().count(), 1, "only the header: {series}");
+    let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    assert!(summary.contains("\"status\": \"failed\""), "{summary}");
+    println!("| degenerate piston | `piston.radius=5e-324` | 0 | stopped: {err} | — | |");
+
+    // and an empty scene writes +0, not "-0", for its sums
+    let (scene, w) = Scene::from_toml_with_overrides(
+        BASE,
+        "piston.toml",
+        &[
+            "filament.initial_count=0".into(),
+            "nucleators.surface_rate=0".into(),
+            "run.duration=0.01".into(),
+        ],
+    )
+    .unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    actinet::run::run(scene, w, &dir, &Default::default()).unwrap();
+    let series = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    assert!(!series.contains("-0"), "{series}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

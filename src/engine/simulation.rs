@@ -515,7 +515,7 @@ impl Simulation {
             .filaments
             .iter()
             .map(|f| drag::filament_drag(f.length, fp.radius, self.scene.medium.viscosity))
-            .sum();
+            .fold(0.0, |a, g| a + g); // +0 without filaments (a sum of none is −0)
         Observables {
             time: self.time(),
             height,

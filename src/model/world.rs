@@ -26,9 +26,10 @@ pub struct World {
 }
 
 impl World {
-    /// Total contour length of all filaments (µm), summed in filament order.
+    /// Total contour length of all filaments (µm), summed in filament order; +0 without
+    /// filaments (`Iterator::sum` of no f64 gives −0, written "-0").
     pub fn polymer_length(&self) -> f64 {
-        self.filaments.iter().map(|f| f.length).sum()
+        self.filaments.iter().fold(0.0, |a, f| a + f.length)
     }
 
     /// Highest vertex z (µm), 0 without vertices.
