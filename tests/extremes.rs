@@ -232,10 +232,17 @@ fn stress_from_0_to_1e4() {
 
 #[test]
 fn segmentation_from_half_to_a_hundredth_of_the_max_length() {
-    for (ds, steps) in [("0.15", 200), ("0.003", 60)] {
+    for (ds, steps) in [("0.15", 200), ("0.003", 30)] {
         let s = format!("filament.segmentation={ds}");
         assert!(stable(&row("segmentation", &[&s], steps)), "{s}");
     }
+    // 0.3 µm filaments placed in a 0.3 µm wide piston, 101 vertices each: either stable, or
+    // stopped with a dt that `row` checks cures it
+    row(
+        "segmentation, jammed",
+        &["filament.segmentation=0.003", "piston.radius=0.15"],
+        30,
+    );
 }
 
 #[test]

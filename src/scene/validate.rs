@@ -95,10 +95,16 @@ fn check_table(
     file: &str,
 ) -> Result<(), SceneError> {
     for (k, v) in got {
+        // a key that is not bare TOML (empty, dotted, spaces, ...) is shown quoted, so the
+        // error still names it visibly: `"" = 0` gives key `""`
+        let bare = !k.is_empty()
+            && k.chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        let shown = if bare { k.clone() } else { format!("{k:?}") };
         let key = if prefix.is_empty() {
-            k.clone()
+            shown
         } else {
-            format!("{prefix}.{k}")
+            format!("{prefix}.{shown}")
         };
         let Some(expected) = schema.get(k) else {
             let known: Vec<&str> = schema.keys().map(String::as_str).collect();
