@@ -140,13 +140,16 @@ fn finish(dir: &Path, seed: u64, was_killed: bool, second_kill: Option<Duration>
         return;
     }
     if let Some(after) = second_kill {
-        kill_after(&["resume", dir.to_str().unwrap(), "--quiet"], after);
+        if !kill_after(&["resume", dir.to_str().unwrap(), "--quiet"], after) {
+            return; // the resume finished before its kill
+        }
     }
     let o = actinet(&["resume", dir.to_str().unwrap(), "--quiet"]);
-    if o.status.success() {
+    let e = stderr(&o);
+    // done, or killed after summary.json was written (the comparison checks the files)
+    if o.status.success() || e.contains("already completed") {
         return;
     }
-    let e = stderr(&o);
     assert!(e.contains("no checkpoint.json"), "resume failed: {e}");
     let again = actinet(&run_args(dir, seed));
     assert!(again.status.success(), "{}", stderr(&again));
