@@ -205,7 +205,7 @@ impl Checker<'_> {
         }
         let open = if inclusive_lo { "[" } else { "(" };
         let top = if allow_inf {
-            "inf]".to_string()
+            format!("{hi}] or inf")
         } else {
             format!("{hi}]")
         };
@@ -423,7 +423,20 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
                          (f0 = f_s / ln(v0/v_dep))",
                     ));
                 }
-                f.growth_force = Some(fs / libm::log(ratio));
+                // the resolved f0 must itself be a valid growth_force, or scene.toml (and a
+                // checkpoint) would not parse back: f_s = 5e-324 underflows to f0 = 0
+                let g = fs / libm::log(ratio);
+                if !(g > 0.0 && g <= 1e6) {
+                    return Err(c.fail(
+                        "filament.stall_force",
+                        fs,
+                        &format!(
+                            "resolves to filament.growth_force = f_s/ln(v0/v_dep) = {g:e} pN, \
+                             outside (0, 1000000] pN"
+                        ),
+                    ));
+                }
+                f.growth_force = Some(g);
             } else {
                 f.growth_force = Some(f64::INFINITY);
             }
