@@ -93,6 +93,14 @@ fn execute(cmd: Command) -> Result<(), String> {
                     out.display()
                 ));
             }
+            if actinet::checkpoint::path(&out).exists() && !force {
+                return Err(format!(
+                    "{} holds the checkpoint of an unfinished run; continue it with `actinet \
+                     resume {}`, or pass --force to start over",
+                    out.display(),
+                    out.display()
+                ));
+            }
             for w in &warnings {
                 eprintln!("actinet: warning: {}: {}", w.key, w.message);
             }

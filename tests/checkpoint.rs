@@ -251,6 +251,12 @@ fn bad_checkpoints_and_finished_runs_are_refused() {
     std::fs::write(a.join("timeseries.csv"), "time\n").unwrap();
     assert_refused(&a, &["timeseries.csv", "missing"]);
 
+    // `actinet run` into the folder of an unfinished run does not wipe its checkpoint
+    let o = actinet(&run_args(&a, 1));
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("actinet resume"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&ckpt).unwrap(), good);
+
     // no checkpoint at all
     std::fs::remove_file(&ckpt).unwrap();
     assert_refused(&a, &["no checkpoint.json"]);
