@@ -41,11 +41,24 @@ pub enum NumericsError {
         cause: String,
         suggested_dt: f64,
     },
+    /// An observable of `timeseries.csv` came out infinite or NaN (it is not written).
+    #[error(
+        "timeseries column {column} = {value} at t = {time} s (step {step}) is not finite; \
+         likely cause: {cause}"
+    )]
+    NonFinite {
+        time: f64,
+        step: u64,
+        column: String,
+        value: f64,
+        cause: String,
+    },
     /// The iterative solver did not reach its tolerance.
     #[error(
-        "solver did not converge at t = {time} s (step {step}): residual {residual:e} after \
-         {iterations} iterations (solver.tolerance = {tolerance:e}); try a smaller run.dt or a \
-         larger solver.max_iterations"
+        "solver did not converge at t = {time} s (step {step}): the conjugate gradient over the \
+         filaments coupled by contacts and branch links left residual {residual:e} after \
+         {iterations} iterations (solver.tolerance = {tolerance:e}); likely cause: stiff \
+         couplings for the time step; try a smaller run.dt or a larger solver.max_iterations"
     )]
     NoConvergence {
         time: f64,
@@ -66,6 +79,16 @@ pub enum RunError {
     /// Output could not be written (full disk, read-only folder, ...).
     #[error("cannot write {path}: {reason}")]
     Output { path: PathBuf, reason: String },
+    /// A checkpoint that cannot be resumed (missing, torn, foreign, or the run is over).
+    #[error("cannot resume from {path}: {reason}")]
+    Checkpoint { path: PathBuf, reason: String },
+    /// A command-line argument outside its allowed range.
+    #[error("{arg} {value}: {allowed}")]
+    Argument {
+        arg: String,
+        value: String,
+        allowed: String,
+    },
 }
 
 impl RunError {

@@ -5,7 +5,7 @@
 use super::*;
 
 /// A non-fatal remark about a scene (printed by `actinet check`, kept in `summary.json`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Warning {
     /// Dotted key the warning is about.
     pub key: String,
@@ -95,10 +95,16 @@ fn check_table(
     file: &str,
 ) -> Result<(), SceneError> {
     for (k, v) in got {
+        // a key that is not bare TOML (empty, dotted, spaces, ...) is shown quoted, so the
+        // error still names it visibly: `"" = 0` gives key `""`
+        let bare = !k.is_empty()
+            && k.chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        let shown = if bare { k.clone() } else { format!("{k:?}") };
         let key = if prefix.is_empty() {
-            k.clone()
+            shown
         } else {
-            format!("{prefix}.{k}")
+            format!("{prefix}.{shown}")
         };
         let Some(expected) = schema.get(k) else {
             let known: Vec<&str> = schema.keys().map(String::as_str).collect();
@@ -199,7 +205,7 @@ impl Checker<'_> {
         }
         let open = if inclusive_lo { "[" } else { "(" };
         let top = if allow_inf {
-            "inf]".to_string()
+            format!("{hi}] or inf")
         } else {
             format!("{hi}]")
         };
@@ -417,7 +423,20 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
                          (f0 = f_s / ln(v0/v_dep))",
                     ));
                 }
-                f.growth_force = Some(fs / libm::log(ratio));
+                // the resolved f0 must itself be a valid growth_force, or scene.toml (and a
+                // checkpoint) would not parse back: f_s = 5e-324 underflows to f0 = 0
+                let g = fs / libm::log(ratio);
+                if !(g > 0.0 && g <= 1e6) {
+                    return Err(c.fail(
+                        "filament.stall_force",
+                        fs,
+                        &format!(
+                            "resolves to filament.growth_force = f_s/ln(v0/v_dep) = {g:e} pN, \
+                             outside (0, 1000000] pN"
+                        ),
+                    ));
+                }
+                f.growth_force = Some(g);
             } else {
                 f.growth_force = Some(f64::INFINITY);
             }
