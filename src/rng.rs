@@ -26,6 +26,8 @@ pub enum Purpose {
     NucleatorCreation = 3,
     /// Diffusion, binding and nucleation of one nucleator (entity = nucleator id).
     Nucleator = 4,
+    /// Resampling of a fitting set in `actinet analyze` (entity = which fit).
+    Bootstrap = 5,
 }
 
 /// Largest entity id a stream can be addressed with.
