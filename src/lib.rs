@@ -21,6 +21,7 @@ pub mod error;
 pub mod model;
 pub mod output;
 pub mod physics;
+pub mod plot;
 pub mod rng;
 pub mod run;
 pub mod scene;

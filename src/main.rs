@@ -44,6 +44,10 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Estimate v_s, rho_s, power-law exponents and drag stress of a run (writes analysis.json).
+    Analyze(actinet::analysis::cli::AnalyzeArgs),
+    /// Redraw a run's overview.png from its timeseries.csv.
+    Plot(actinet::plot::cli::PlotArgs),
 }
 
 fn main() -> ExitCode {
@@ -59,6 +63,8 @@ fn main() -> ExitCode {
 
 fn execute(cmd: Command) -> Result<(), String> {
     match cmd {
+        Command::Analyze(a) => actinet::analysis::cli::analyze_command(a),
+        Command::Plot(a) => actinet::plot::cli::plot_command(a),
         Command::Check { scene, set } => {
             let (s, warnings) = Scene::load(&scene, &set).map_err(|e| e.to_string())?;
             print!("{}", s.to_resolved_toml());

@@ -76,6 +76,8 @@ pub fn run(
     if let Some(p) = positions {
         p.finish()?;
     }
+    let mut warnings = warnings;
+    warnings.extend(crate::plot::overview::after_run(dir));
     let counters = sim.counters();
     let summary = Summary {
         status: if failure.is_some() {

@@ -5,6 +5,7 @@
 //! Units as everywhere: µm, s, pN (stress Pa).
 
 pub mod bootstrap;
+pub mod cli;
 pub mod fit;
 pub mod run;
 pub mod savgol;

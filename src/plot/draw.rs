@@ -1,0 +1,401 @@
+//! Rendering a [`Figure`] on a plotters backend.
+
+use super::{Axis, Figure, Mark, Panel, PlotError, Series, PALETTE};
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+/// Font family name the bundled font is registered under.
+const FAMILY: &str = "sans-serif";
+
+fn register_font() {
+    REGISTER.call_once(|| {
+        if plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_err() {
+            unreachable!("the bundled DejaVu Sans is a valid TrueType font");
+        }
+    });
+}
+
+/// Text sizes scale with the panel: a 800×600 panel gets 22 px axis labels, 18 px ticks.
+fn scale(panel: (u32, u32)) -> f64 {
+    (panel.0.min(panel.1 * 4 / 3) as f64 / 800.0).max(0.4)
+}
+
+/// Height of the caption strip (px).
+pub(super) fn caption_height(panel: (u32, u32)) -> u32 {
+    (44.0 * scale(panel)) as u32
+}
+
+pub(super) fn render<DB: DrawingBackend>(
+    fig: &Figure,
+    backend: DB,
+    path: &Path,
+) -> Result<(), PlotError> {
+    register_font();
+    let err = |e: &dyn std::fmt::Display| PlotError::Draw {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    };
+    let root = backend.into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let s = scale(fig.panel_size);
+    let (body, caption) = if let Some(text) = &fig.caption {
+        let (w, h) = root.dim_in_pixel();
+        let (body, strip) = root.split_vertically(h - caption_height(fig.panel_size));
+        strip
+            .draw(&Text::new(
+                text.clone(),
+                ((w / 60) as i32, (10.0 * s) as i32),
+                (FAMILY, 20.0 * s).into_font().color(&BLACK.mix(0.8)),
+            ))
+            .map_err(|e| err(&e))?;
+        (body, Some(strip))
+    } else {
+        (root.clone(), None)
+    };
+    let rows = fig.panels.len().div_ceil(fig.columns.max(1));
+    let areas = body.split_evenly((rows.max(1), fig.columns.max(1)));
+    for (panel, area) in fig.panels.iter().zip(&areas) {
+        draw_panel(panel, area, s).map_err(|e| match e {
+            PanelError::Empty(m) => PlotError::Empty(format!("{}: {m}", path.display())),
+            PanelError::Draw(m) => err(&m),
+        })?;
+    }
+    drop(caption);
+    root.present().map_err(|e| err(&e))
+}
+
+enum PanelError {
+    Empty(String),
+    Draw(String),
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    p: &Panel,
+    area: &DrawingArea<DB, Shift>,
+    s: f64,
+) -> Result<(), PanelError> {
+    let xr = range(
+        &p.x,
+        p.series.iter().flat_map(|se| visible(se, p).map(|q| q.0)),
+    )
+    .ok_or_else(|| PanelError::Empty(format!("panel {:?}: no point to draw", p.y.label)))?;
+    let yr = range(
+        &p.y,
+        p.series.iter().flat_map(|se| visible(se, p).map(|q| q.1)),
+    )
+    .ok_or_else(|| PanelError::Empty(format!("panel {:?}: no point to draw", p.y.label)))?;
+    let corner = legend_corner(p, xr, yr);
+    let lin = |r: (f64, f64)| r.0..r.1;
+    let log = |r: (f64, f64)| {
+        let (bold, light) = log_ticks(r);
+        (r.0..r.1)
+            .log_scale()
+            .with_key_points(bold)
+            .with_light_points(light)
+    };
+    match (p.x.log, p.y.log) {
+        (false, false) => chart(p, area, s, corner, lin(xr), lin(yr)),
+        (true, false) => chart(p, area, s, corner, log(xr), lin(yr)),
+        (false, true) => chart(p, area, s, corner, lin(xr), log(yr)),
+        (true, true) => chart(p, area, s, corner, log(xr), log(yr)),
+    }
+}
+
+/// Ticks of a log axis over `r`: labelled ticks at every integer mantissa when the axis spans
+/// about a decade, at 1, 2, 5 up to 2.5 decades, at the powers of ten beyond; unlabelled
+/// minor ticks at every integer mantissa.
+fn log_ticks(r: (f64, f64)) -> (Vec<f64>, Vec<f64>) {
+    let decades = (r.1 / r.0).log10();
+    let labelled: &[f64] = if decades <= 1.2 {
+        &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]
+    } else if decades <= 2.5 {
+        &[1.0, 2.0, 5.0]
+    } else {
+        &[1.0]
+    };
+    let (k0, k1) = (r.0.log10().floor() as i32, r.1.log10().ceil() as i32);
+    let mut bold = Vec::new();
+    let mut light = Vec::new();
+    for k in k0..=k1 {
+        for m in 1..=9 {
+            // 3 significant digits, so ticks print exactly (2e-5, not 2.0000000000000002e-5)
+            let v: f64 = format!("{m}e{k}").parse().expect("a number");
+            if v < r.0 || v > r.1 {
+                continue;
+            }
+            if labelled.contains(&(m as f64)) {
+                bold.push(v);
+            } else if decades <= 6.0 {
+                light.push(v);
+            }
+        }
+    }
+    (bold, light)
+}
+
+/// The corner of the plot area with the fewest points, for the legend.
+fn legend_corner(p: &Panel, xr: (f64, f64), yr: (f64, f64)) -> SeriesLabelPosition {
+    let unit = |v: f64, r: (f64, f64), log: bool| {
+        if log {
+            (v / r.0).ln() / (r.1 / r.0).ln()
+        } else {
+            (v - r.0) / (r.1 - r.0)
+        }
+    };
+    let mut count = [0usize; 4];
+    for se in &p.series {
+        let pts: Vec<(f64, f64)> = visible(se, p).collect();
+        // sample lines densely enough that a line through a corner counts
+        let dense: Vec<(f64, f64)> = pts
+            .windows(2)
+            .flat_map(|w| {
+                (0..8).map(move |i| {
+                    let f = i as f64 / 8.0;
+                    (
+                        w[0].0 + f * (w[1].0 - w[0].0),
+                        w[0].1 + f * (w[1].1 - w[0].1),
+                    )
+                })
+            })
+            .chain(pts.iter().copied())
+            .collect();
+        for (x, y) in dense {
+            let (u, v) = (unit(x, xr, p.x.log), unit(y, yr, p.y.log));
+            let left = u < 0.45;
+            let right = u > 0.55;
+            let top = v > 0.7;
+            let bottom = v < 0.3;
+            count[0] += (left && top) as usize;
+            count[1] += (right && top) as usize;
+            count[2] += (left && bottom) as usize;
+            count[3] += (right && bottom) as usize;
+        }
+    }
+    let best = (0..4).min_by_key(|&i| count[i]).expect("four corners");
+    [
+        SeriesLabelPosition::UpperLeft,
+        SeriesLabelPosition::UpperRight,
+        SeriesLabelPosition::LowerLeft,
+        SeriesLabelPosition::LowerRight,
+    ][best]
+        .clone()
+}
+
+/// The points of a series that can be drawn on the panel's axes.
+fn visible<'a>(se: &'a Series, p: &'a Panel) -> impl Iterator<Item = (f64, f64)> + 'a {
+    se.points.iter().copied().filter(move |&(x, y)| {
+        x.is_finite() && y.is_finite() && (!p.x.log || x > 0.0) && (!p.y.log || y > 0.0)
+    })
+}
+
+/// The axis range: fixed, or the data's padded by 4 % (of the span, or of the decades).
+fn range(axis: &Axis, values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    if let Some(r) = axis.range {
+        return Some(r);
+    }
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !(lo <= hi) {
+        return None;
+    }
+    if axis.log {
+        let (a, b) = (lo.log10(), hi.log10());
+        let pad = ((b - a) * 0.04).max(0.05);
+        Some((10f64.powf(a - pad), 10f64.powf(b + pad)))
+    } else {
+        let span = hi - lo;
+        let pad = if span > 0.0 {
+            span * 0.04
+        } else if lo != 0.0 {
+            lo.abs() * 0.1
+        } else {
+            1.0
+        };
+        // a quantity that starts at zero keeps its axis at zero
+        let bottom = if lo >= 0.0 && lo - pad < 0.0 {
+            0.0
+        } else {
+            lo - pad
+        };
+        Some((bottom, hi + pad))
+    }
+}
+
+/// A tick label: plain decimals in [1e-3, 1e5), otherwise a×10^k written with superscripts.
+fn tick(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let k = v.abs().log10().floor();
+    let mant = v / 10f64.powf(k);
+    if (1e-3..1e5).contains(&v.abs()) {
+        let digits = (-(k as i32) + 3).clamp(0, 6) as usize;
+        let s = format!("{v:.digits$}");
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        };
+        return s;
+    }
+    let m = (mant * 100.0).round() / 100.0;
+    let exp: String = format!("{}", k as i32)
+        .chars()
+        .map(|c| match c {
+            '-' => '⁻',
+            d => "⁰¹²³⁴⁵⁶⁷⁸⁹"
+                .chars()
+                .nth(d as usize - '0' as usize)
+                .unwrap_or(d),
+        })
+        .collect();
+    if m == 1.0 {
+        format!("10{exp}")
+    } else {
+        format!("{m}×10{exp}")
+    }
+}
+
+fn chart<DB, X, Y>(
+    p: &Panel,
+    area: &DrawingArea<DB, Shift>,
+    s: f64,
+    corner: SeriesLabelPosition,
+    x: X,
+    y: Y,
+) -> Result<(), PanelError>
+where
+    DB: DrawingBackend,
+    X: AsRangedCoord<Value = f64>,
+    Y: AsRangedCoord<Value = f64>,
+    X::CoordDescType: ValueFormatter<f64>,
+    Y::CoordDescType: ValueFormatter<f64>,
+{
+    let de = |e: &dyn std::fmt::Display| PanelError::Draw(e.to_string());
+    let px = |v: f64| (v * s).round() as i32;
+    let mut b = ChartBuilder::on(area);
+    b.margin(px(14.0))
+        .margin_right(px(28.0))
+        .x_label_area_size(px(70.0))
+        .y_label_area_size(px(100.0));
+    if let Some(t) = &p.title {
+        b.caption(t, (FAMILY, 26.0 * s).into_font());
+    }
+    let mut c = b.build_cartesian_2d(x, y).map_err(|e| de(&e))?;
+    let (xlog, ylog) = (p.x.log, p.y.log);
+    let xf = |v: &f64| tick(*v);
+    let yf = |v: &f64| tick(*v);
+    c.configure_mesh()
+        .x_desc(p.x.label.as_str())
+        .y_desc(p.y.label.as_str())
+        .axis_desc_style((FAMILY, 24.0 * s).into_font())
+        .label_style((FAMILY, 20.0 * s).into_font())
+        .x_label_formatter(&xf)
+        .y_label_formatter(&yf)
+        .x_labels(if xlog { 40 } else { 7 })
+        .y_labels(if ylog { 40 } else { 7 })
+        .light_line_style(BLACK.mix(0.04))
+        .bold_line_style(BLACK.mix(0.12))
+        .axis_style(BLACK.stroke_width(px(1.5).max(1) as u32))
+        .set_all_tick_mark_size(px(6.0))
+        .draw()
+        .map_err(|e| de(&e))?;
+    let lw = px(2.5).max(1) as u32;
+    let mut any_label = false;
+    for se in &p.series {
+        let (r, g, bl) = PALETTE[se.color % PALETTE.len()];
+        let color = RGBColor(r, g, bl);
+        let pts: Vec<(f64, f64)> = visible(se, p).collect();
+        let style = color.stroke_width(lw);
+        let anno = match se.mark {
+            Mark::Line => c
+                .draw_series(LineSeries::new(pts, style))
+                .map_err(|e| de(&e))?,
+            Mark::Dashed => c
+                .draw_series(DashedLineSeries::new(pts, px(10.0), px(6.0), style))
+                .map_err(|e| de(&e))?,
+            Mark::Points => c
+                .draw_series(
+                    pts.into_iter()
+                        .map(|q| Circle::new(q, px(4.0), color.mix(0.85).filled())),
+                )
+                .map_err(|e| de(&e))?,
+        };
+        if let Some(label) = &se.label {
+            any_label = true;
+            let mark = se.mark;
+            let l = px(14.0);
+            let r = px(4.0);
+            anno.label(label.as_str()).legend(
+                move |(x, y)| -> DynElement<'static, DB, (i32, i32)> {
+                    match mark {
+                        Mark::Points => Circle::new((x + l / 2, y), r, color.filled()).into_dyn(),
+                        Mark::Dashed => PathElement::new(
+                            vec![
+                                (x, y),
+                                (x + l / 2 - 1, y),
+                                (x + l / 2 + 3, y),
+                                (x + l + l / 2, y),
+                            ],
+                            color.stroke_width(lw),
+                        )
+                        .into_dyn(),
+                        Mark::Line => PathElement::new(
+                            vec![(x, y), (x + l + l / 2, y)],
+                            color.stroke_width(lw),
+                        )
+                        .into_dyn(),
+                    }
+                },
+            );
+        }
+    }
+    if any_label {
+        c.configure_series_labels()
+            .position(corner)
+            .label_font((FAMILY, 19.0 * s).into_font())
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.3))
+            .margin(px(8.0))
+            .legend_area_size(px(30.0))
+            .draw()
+            .map_err(|e| de(&e))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{log_ticks, tick};
+
+    #[test]
+    fn tick_labels_are_short_and_exact() {
+        assert_eq!(tick(0.0), "0");
+        assert_eq!(tick(2.5), "2.5");
+        assert_eq!(tick(0.001), "0.001");
+        assert_eq!(tick(1500.0), "1500");
+        assert_eq!(tick(2e-4), "2×10⁻⁴");
+        assert_eq!(tick(1e6), "10⁶");
+        assert_eq!(tick(0.3), "0.3");
+    }
+
+    #[test]
+    fn log_ticks_label_more_mantissas_on_short_axes() {
+        let (bold, light) = log_ticks((17.0, 2000.0));
+        assert_eq!(bold, vec![20.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0]);
+        assert!(light.contains(&30.0) && light.contains(&900.0) && !light.contains(&10.0));
+        let (bold, _) = log_ticks((0.08, 0.3));
+        assert_eq!(bold, vec![0.08, 0.09, 0.1, 0.2, 0.3]);
+        let (bold, _) = log_ticks((1e-3, 1e3));
+        assert_eq!(bold, vec![1e-3, 1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3]);
+    }
+}

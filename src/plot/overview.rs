@@ -1,0 +1,107 @@
+//! `overview.png`: a run at a glance (height, density, filament count and lid stress against
+//! time), drawn from `timeseries.csv` at the end of every `actinet run` and by `actinet plot`.
+
+use super::{Axis, Figure, Mark, Panel, PlotError, Series};
+use crate::analysis::Table;
+use std::path::{Path, PathBuf};
+
+/// The four-panel overview of the run in `dir`, from its `timeseries.csv`.
+pub fn overview_figure(dir: &Path) -> Result<Figure, PlotError> {
+    let path = dir.join("timeseries.csv");
+    let ts = Table::read(&path).map_err(|e| PlotError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    let col = |name: &str| {
+        ts.column(name)
+            .map(<[f64]>::to_vec)
+            .map_err(|e| PlotError::Io {
+                path: path.display().to_string(),
+                reason: e.to_string(),
+            })
+    };
+    let t = col("time")?;
+    let panel = |title: &str, label: &str, y: Vec<f64>| Panel {
+        title: Some(title.into()),
+        x: Axis::linear("time t (s)"),
+        y: Axis::linear(label),
+        series: vec![Series {
+            label: None,
+            points: t.iter().copied().zip(y).collect(),
+            mark: Mark::Line,
+            color: 1,
+        }],
+    };
+    let scene: Option<toml::Table> = std::fs::read_to_string(dir.join("scene.toml"))
+        .ok()
+        .and_then(|s| s.parse().ok());
+    let mut stress = panel(
+        "(D) stress on the lid",
+        "lid stress σ_top (Pa)",
+        col("lid_stress")?,
+    );
+    let target = scene
+        .as_ref()
+        .and_then(|v| v.get("lid")?.get("stress")?.as_float());
+    if let (Some(s0), Some(&t0), Some(&t1)) = (target, t.first(), t.last()) {
+        stress.series[0].label = Some("σ_top (measured)".into());
+        stress.series.push(Series {
+            label: Some(format!("target σ₀ = {s0} Pa")),
+            points: vec![(t0, s0), (t1, s0)],
+            mark: Mark::Dashed,
+            color: 2,
+        });
+    }
+    Ok(Figure {
+        panels: vec![
+            panel("(A) network height", "height h (µm)", col("height")?),
+            panel("(B) network density", "density ρ (µm⁻²)", col("density")?),
+            panel("(C) filaments", "filament count N", col("filaments")?),
+            stress,
+        ],
+        columns: 2,
+        panel_size: (800, 560),
+        caption: scene.map(|v| scene_caption(&v, dir)),
+    })
+}
+
+/// One line naming the run: folder, σ0, seed (read from the resolved scene, best effort).
+fn scene_caption(v: &toml::Table, dir: &Path) -> String {
+    let get = |sec: &str, key: &str| v.get(sec).and_then(|s| s.get(key)).map(|x| x.to_string());
+    let mut parts = vec![format!("run {}", dir.display())];
+    if let Some(s) = get("lid", "stress") {
+        parts.push(format!("σ₀ = {s} Pa"));
+    } else {
+        parts.push("no lid".into());
+    }
+    if let Some(s) = get("run", "seed") {
+        parts.push(format!("seed {s}"));
+    }
+    if let Some(s) = get("run", "dt") {
+        parts.push(format!("dt = {s} s"));
+    }
+    parts.join(",  ")
+}
+
+/// Draws `dir/overview.png` from `dir/timeseries.csv`; returns the path written.
+pub fn write_overview(dir: &Path) -> Result<PathBuf, PlotError> {
+    let out = dir.join("overview.png");
+    overview_figure(dir)?.save_png(&out)?;
+    Ok(out)
+}
+
+/// The hook at the end of `actinet run`: draws `overview.png`. A plot that cannot be drawn
+/// does not fail the run (its data files are complete); the reason is printed on stderr and
+/// returned as a warning for `summary.json`.
+pub fn after_run(dir: &Path) -> Option<crate::scene::Warning> {
+    let e = write_overview(dir).err()?;
+    let w = crate::scene::Warning {
+        key: "overview.png".into(),
+        message: format!(
+            "not drawn: {e}; redraw it with `actinet plot {}`",
+            dir.display()
+        ),
+    };
+    eprintln!("actinet: warning: {}: {}", w.key, w.message);
+    Some(w)
+}
