@@ -18,6 +18,7 @@
 pub mod analysis;
 pub mod engine;
 pub mod error;
+pub mod export;
 pub mod model;
 pub mod output;
 pub mod physics;

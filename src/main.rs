@@ -48,6 +48,8 @@ enum Command {
     Analyze(actinet::analysis::cli::AnalyzeArgs),
     /// Redraw a run's overview.png from its timeseries.csv.
     Plot(actinet::plot::cli::PlotArgs),
+    /// Export a run's positions.csv (--vtk: VTK PolyData per sample + .pvd time index).
+    Export(actinet::export::cli::ExportArgs),
 }
 
 fn main() -> ExitCode {
@@ -65,6 +67,7 @@ fn execute(cmd: Command) -> Result<(), String> {
     match cmd {
         Command::Analyze(a) => actinet::analysis::cli::analyze_command(a),
         Command::Plot(a) => actinet::plot::cli::plot_command(a),
+        Command::Export(a) => actinet::export::cli::export_command(a),
         Command::Check { scene, set } => {
             let (s, warnings) = Scene::load(&scene, &set).map_err(|e| e.to_string())?;
             print!("{}", s.to_resolved_toml());

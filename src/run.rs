@@ -2,7 +2,7 @@
 
 use crate::engine::Simulation;
 use crate::error::RunError;
-use crate::output::{PositionsWriter, Summary, TimeseriesWriter};
+use crate::output::{LayersWriter, PositionsWriter, Summary, TimeseriesWriter};
 use crate::scene::{Scene, Warning};
 use std::path::Path;
 use std::time::Instant;
@@ -30,6 +30,10 @@ pub fn run(
     let steps = scene.steps();
     let every = scene.sample_every();
     let want_positions = scene.output.positions;
+    let layers = scene.output.layers.then(|| {
+        let r = scene.piston.as_ref().map_or(0.0, |p| p.radius);
+        (std::f64::consts::PI * r * r, scene.output.slice_height)
+    });
     let seed = scene.run.seed.0;
     let threads = scene.run.threads;
     let mut sim = Simulation::new(scene);
@@ -39,9 +43,16 @@ pub fn run(
     } else {
         None
     };
+    let mut layers = match layers {
+        Some((area, dz)) => Some(LayersWriter::create(dir, area, dz)?),
+        None => None,
+    };
     series.write(&sim.observables())?;
     if let Some(p) = positions.as_mut() {
         p.write(sim.time(), &sim.world)?;
+    }
+    if let Some(l) = layers.as_mut() {
+        l.write(sim.time(), &sim.world)?;
     }
     let bar = progress_bar(opts.progress, steps);
     let started = Instant::now();
@@ -55,6 +66,9 @@ pub fn run(
             series.write(&sim.observables())?;
             if let Some(p) = positions.as_mut() {
                 p.write(sim.time(), &sim.world)?;
+            }
+            if let Some(l) = layers.as_mut() {
+                l.write(sim.time(), &sim.world)?;
             }
         }
         if let Some(b) = &bar {
@@ -75,6 +89,9 @@ pub fn run(
     series.finish()?;
     if let Some(p) = positions {
         p.finish()?;
+    }
+    if let Some(l) = layers {
+        l.finish()?;
     }
     let mut warnings = warnings;
     warnings.extend(crate::plot::overview::after_run(dir));

@@ -194,7 +194,7 @@ fn run_writes_every_file_of_scene_md() {
 
     // positions.csv: its header, every vertex of every filament at every sample
     let (header, rows) = csv(&out_dir.join("positions.csv"));
-    assert_eq!(header.join(","), "time,filament,vertex,x,y,z");
+    assert_eq!(header.join(","), "time,filament,vertex,x,y,z,birth_time");
     let mut per_time = std::collections::BTreeMap::<String, usize>::new();
     for r in &rows {
         *per_time.entry(r[0].clone()).or_default() += 1;

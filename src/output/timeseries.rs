@@ -82,7 +82,8 @@ pub struct PositionsWriter {
 }
 
 impl PositionsWriter {
-    /// Creates the file and writes the header `time,filament,vertex,x,y,z`.
+    /// Creates the file and writes the header `time,filament,vertex,x,y,z,birth_time` (SCENE.md's
+    /// columns, then the filament's creation time in s, added for `actinet export`).
     pub fn create(dir: &Path) -> Result<Self, RunError> {
         let path = dir.join("positions.csv");
         let file = File::create(&path).map_err(|e| RunError::output(&path, e))?;
@@ -90,7 +91,8 @@ impl PositionsWriter {
             path,
             out: BufWriter::new(file),
         };
-        writeln!(w.out, "time,filament,vertex,x,y,z").map_err(|e| RunError::output(&w.path, e))?;
+        writeln!(w.out, "time,filament,vertex,x,y,z,birth_time")
+            .map_err(|e| RunError::output(&w.path, e))?;
         Ok(w)
     }
 
@@ -98,8 +100,12 @@ impl PositionsWriter {
     pub fn write(&mut self, time: f64, world: &World) -> Result<(), RunError> {
         for f in &world.filaments {
             for (k, p) in world.positions[f.range()].iter().enumerate() {
-                writeln!(self.out, "{time},{},{k},{},{},{}", f.id, p.x, p.y, p.z)
-                    .map_err(|e| RunError::output(&self.path, e))?;
+                writeln!(
+                    self.out,
+                    "{time},{},{k},{},{},{},{}",
+                    f.id, p.x, p.y, p.z, f.birth_time
+                )
+                .map_err(|e| RunError::output(&self.path, e))?;
             }
         }
         Ok(())

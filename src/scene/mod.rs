@@ -325,11 +325,26 @@ impl Default for Nucleators {
 }
 
 /// `[output]`: optional outputs.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct OutputParams {
     /// Also write `positions.csv` (every vertex at every sample).
     pub positions: bool,
+    /// Also write `layers.csv`: every segment at every sample with its height, its
+    /// filament's birth time and the local density in a slice around it (Figs. S10, S11).
+    pub layers: bool,
+    /// δz, height of the slice centred on a segment for its local density (µm).
+    pub slice_height: f64,
+}
+
+impl Default for OutputParams {
+    fn default() -> Self {
+        OutputParams {
+            positions: false,
+            layers: false,
+            slice_height: 0.2,
+        }
+    }
 }
 
 impl Scene {

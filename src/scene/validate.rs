@@ -609,6 +609,22 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
             ));
         }
     }
+    c.range(
+        "output.slice_height",
+        s.output.slice_height,
+        0.0,
+        false,
+        1e3,
+        false,
+        "µm",
+    )?;
+    if s.output.layers && s.piston.is_none() {
+        return Err(c.fail(
+            "output.layers",
+            true,
+            "needs a [piston] section (slice densities are per piston area)",
+        ));
+    }
     warnings.extend(super::super::engine::stability::warnings(&s));
     Ok((s, warnings))
 }
