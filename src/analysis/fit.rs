@@ -55,7 +55,7 @@ pub fn linear_fit(x: &[f64], y: &[f64]) -> Result<LinearFit, AnalysisError> {
     let my = y.iter().sum::<f64>() / nf;
     let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
     let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    if !(sxx > 0.0) || !sxx.is_finite() || !sxy.is_finite() {
+    if !(sxx.is_finite() && sxx > 0.0 && sxy.is_finite()) {
         return Err(AnalysisError::Data(
             "fit abscissae are all equal or not finite".into(),
         ));
@@ -169,7 +169,7 @@ pub fn fit_broken_power_law(x: &[f64], y: &[f64]) -> Result<BrokenPowerLawFit, A
     let mut sorted = lx.clone();
     sorted.sort_by(f64::total_cmp);
     let (lo, hi) = (sorted[1], sorted[n - 2]);
-    if !(hi > lo) {
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) {
         return Err(AnalysisError::Data(
             "a two-regime fit needs distinct abscissae".into(),
         ));

@@ -158,7 +158,7 @@ pub fn analyze_run(dir: &Path, opts: &AnalysisOptions) -> Result<Analysis, Analy
         "the stationary velocity v_s",
         "--window-start/--window-end",
     )?;
-    if !(opts.density_window > 0.0) {
+    if !(opts.density_window.is_finite() && opts.density_window > 0.0) {
         return Err(AnalysisError::Option {
             option: "--density-window".into(),
             value: opts.density_window.to_string(),
@@ -178,7 +178,11 @@ pub fn analyze_run(dir: &Path, opts: &AnalysisOptions) -> Result<Analysis, Analy
         opts.fit_start.unwrap_or(DEFAULT_FIT_START),
         opts.fit_end.unwrap_or(t_last),
     ];
-    if !(fit_window[0] > 0.0) || !(fit_window[1] > fit_window[0]) || fit_window[1] > t_last {
+    let fit_ok = fit_window[0].is_finite()
+        && fit_window[0] > 0.0
+        && fit_window[1] > fit_window[0]
+        && fit_window[1] <= t_last;
+    if !fit_ok {
         return Err(AnalysisError::Option {
             option: "--fit-start/--fit-end".into(),
             value: format!("[{}, {}] s", fit_window[0], fit_window[1]),

@@ -86,7 +86,7 @@ impl SavitzkyGolay {
     /// (keeps the normal equations well conditioned); returns P(t0) and P'(t0).
     fn local_fit(&self, t: &[f64], y: &[f64], t0: f64) -> Result<(f64, f64), AnalysisError> {
         let scale = (t[t.len() - 1] - t[0]) / 2.0;
-        if !(scale > 0.0) {
+        if !(scale.is_finite() && scale > 0.0) {
             return Err(AnalysisError::Data(format!(
                 "sample times are not increasing near t = {t0} s"
             )));

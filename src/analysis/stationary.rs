@@ -30,7 +30,7 @@ pub fn window_mean(
     option: &str,
 ) -> Result<WindowMean, AnalysisError> {
     let t_last = t.last().copied().unwrap_or(0.0);
-    if !(end > start) {
+    if !(start.is_finite() && end > start) {
         return Err(AnalysisError::Option {
             option: option.into(),
             value: format!("[{start}, {end}] s"),

@@ -204,7 +204,7 @@ fn range(axis: &Axis, values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
         lo = lo.min(v);
         hi = hi.max(v);
     }
-    if !(lo <= hi) {
+    if lo > hi {
         return None;
     }
     if axis.log {
