@@ -30,7 +30,7 @@ pub enum AnalysisError {
     #[error("{0}")]
     Data(String),
     /// The run is too short (or has too few samples) for the estimate asked for.
-    #[error("{what} needs {needed}, but there is {got}")]
+    #[error("{what} needs {needed}; got {got}")]
     TooShort {
         what: String,
         needed: String,

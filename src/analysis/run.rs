@@ -282,6 +282,7 @@ impl Analysis {
     pub fn table(&self) -> String {
         let ci = |c: [f64; 2]| format!("[{:.4}, {:.4}]", c[0], c[1]);
         let opt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.4}"));
+        let when = |v: Option<f64>| v.map_or("never".to_string(), |v| format!("at t = {v} s"));
         let mut s = String::new();
         let mut row = |k: &str, v: String, note: String| {
             s.push_str(&format!("{k:<26} {v:>14}  {note}\n"));
@@ -328,15 +329,16 @@ impl Analysis {
             format!("{:.3}", self.drag_stress.mean_in_window),
             "mean over the velocity window".into(),
         );
-        row(
-            "σ_d/σ0",
-            opt(self.drag_stress.ratio_mean_in_window),
+        let note = if self.drag_stress.ratio_max.is_some() {
             format!(
-                "max {}, first above 1 at t = {} s",
+                "mean over the velocity window; max {}; σ_d > σ0 first {}",
                 opt(self.drag_stress.ratio_max),
-                opt(self.drag_stress.first_time_above_stress)
-            ),
-        );
+                when(self.drag_stress.first_time_above_stress)
+            )
+        } else {
+            "undefined without an applied stress (σ0 = 0)".into()
+        };
+        row("σ_d/σ0", opt(self.drag_stress.ratio_mean_in_window), note);
         s
     }
 }

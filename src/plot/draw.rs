@@ -148,10 +148,19 @@ fn legend_corner(p: &Panel, xr: (f64, f64), yr: (f64, f64)) -> SeriesLabelPositi
             (v - r.0) / (r.1 - r.0)
         }
     };
-    let mut count = [0usize; 4];
+    // candidate boxes in unit coordinates (x0, x1, y0, y1), in order of preference
+    let boxes = [
+        (SeriesLabelPosition::UpperLeft, (0.0, 0.45, 0.7, 1.0)),
+        (SeriesLabelPosition::UpperRight, (0.55, 1.0, 0.7, 1.0)),
+        (SeriesLabelPosition::LowerRight, (0.55, 1.0, 0.0, 0.3)),
+        (SeriesLabelPosition::LowerLeft, (0.0, 0.45, 0.0, 0.3)),
+        (SeriesLabelPosition::MiddleRight, (0.55, 1.0, 0.35, 0.65)),
+        (SeriesLabelPosition::MiddleLeft, (0.0, 0.45, 0.35, 0.65)),
+    ];
+    let mut count = [0usize; 6];
     for se in &p.series {
         let pts: Vec<(f64, f64)> = visible(se, p).collect();
-        // sample lines densely enough that a line through a corner counts
+        // sample lines densely enough that a line through a box counts
         let dense: Vec<(f64, f64)> = pts
             .windows(2)
             .flat_map(|w| {
@@ -167,24 +176,15 @@ fn legend_corner(p: &Panel, xr: (f64, f64), yr: (f64, f64)) -> SeriesLabelPositi
             .collect();
         for (x, y) in dense {
             let (u, v) = (unit(x, xr, p.x.log), unit(y, yr, p.y.log));
-            let left = u < 0.45;
-            let right = u > 0.55;
-            let top = v > 0.7;
-            let bottom = v < 0.3;
-            count[0] += (left && top) as usize;
-            count[1] += (right && top) as usize;
-            count[2] += (left && bottom) as usize;
-            count[3] += (right && bottom) as usize;
+            for (k, (_, b)) in boxes.iter().enumerate() {
+                count[k] += (u >= b.0 && u <= b.1 && v >= b.2 && v <= b.3) as usize;
+            }
         }
     }
-    let best = (0..4).min_by_key(|&i| count[i]).expect("four corners");
-    [
-        SeriesLabelPosition::UpperLeft,
-        SeriesLabelPosition::UpperRight,
-        SeriesLabelPosition::LowerLeft,
-        SeriesLabelPosition::LowerRight,
-    ][best]
-        .clone()
+    let best = (0..boxes.len())
+        .min_by_key(|&i| count[i])
+        .expect("candidates");
+    boxes[best].0.clone()
 }
 
 /// The points of a series that can be drawn on the panel's axes.
@@ -339,13 +339,10 @@ where
                 move |(x, y)| -> DynElement<'static, DB, (i32, i32)> {
                     match mark {
                         Mark::Points => Circle::new((x + l / 2, y), r, color.filled()).into_dyn(),
-                        Mark::Dashed => PathElement::new(
-                            vec![
-                                (x, y),
-                                (x + l / 2 - 1, y),
-                                (x + l / 2 + 3, y),
-                                (x + l + l / 2, y),
-                            ],
+                        Mark::Dashed => plotters::element::DashedPathElement::new(
+                            vec![(x, y), (x + l + l / 2, y)],
+                            l / 2,
+                            l / 4,
                             color.stroke_width(lw),
                         )
                         .into_dyn(),

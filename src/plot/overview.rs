@@ -43,6 +43,8 @@ pub fn overview_figure(dir: &Path) -> Result<Figure, PlotError> {
     let target = scene
         .as_ref()
         .and_then(|v| v.get("lid")?.get("stress")?.as_float());
+    // the target stress as a dashed line (not at σ0 = 0, where it would hide the axis)
+    let target = target.filter(|s0| *s0 > 0.0);
     if let (Some(s0), Some(&t0), Some(&t1)) = (target, t.first(), t.last()) {
         stress.series[0].label = Some("σ_top (measured)".into());
         stress.series.push(Series {
