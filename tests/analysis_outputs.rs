@@ -460,3 +460,45 @@ fn layers_densities_integrate_back_to_the_total_polymer_length() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_run_whose_overview_cannot_be_drawn_still_succeeds_with_a_warning() {
+    // a folder in the way of overview.png makes the final rename fail
+    let dir = temp("noplot");
+    std::fs::create_dir_all(dir.join("overview.png/blocked")).unwrap();
+    let out = actinet(&[
+        "run",
+        &piston_toml(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+        "--set",
+        "run.duration=0.01",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("warning: overview.png") && err.contains("actinet plot"),
+        "{err}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "completed");
+    let warned = summary["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w["key"] == "overview.png");
+    assert!(warned, "summary.json keeps the warning: {summary}");
+    let (_, rows) = csv(&dir.join("timeseries.csv"));
+    assert_eq!(rows.len(), 2, "timeseries.csv complete (t = 0 and 0.01 s)");
+    assert!(
+        !dir.join("overview.tmp.png").exists(),
+        "no temporary left behind"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

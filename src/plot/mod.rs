@@ -140,7 +140,7 @@ impl Figure {
             let backend = plotters::backend::BitMapBackend::new(&tmp, self.size());
             draw::render(self, backend, path)?;
         }
-        std::fs::rename(&tmp, path).map_err(|e| io(path, e))
+        rename_or_clean(&tmp, path)
     }
 
     /// Renders the figure as an SVG at `path`.
@@ -152,7 +152,7 @@ impl Figure {
         }
         let tmp = path.with_extension("svg.tmp");
         std::fs::write(&tmp, text).map_err(|e| io(&tmp, e))?;
-        std::fs::rename(&tmp, path).map_err(|e| io(path, e))
+        rename_or_clean(&tmp, path)
     }
 
     /// Writes `STEM.png` and `STEM.svg`.
@@ -160,6 +160,14 @@ impl Figure {
         self.save_png(&stem.with_extension("png"))?;
         self.save_svg(&stem.with_extension("svg"))
     }
+}
+
+/// Renames the finished temporary file into place; on failure removes it.
+fn rename_or_clean(tmp: &Path, path: &Path) -> Result<(), PlotError> {
+    std::fs::rename(tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(tmp);
+        io(path, e)
+    })
 }
 
 fn io(path: &Path, e: impl std::fmt::Display) -> PlotError {
