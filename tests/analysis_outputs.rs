@@ -21,6 +21,18 @@ fn actinet(args: &[&str]) -> std::process::Output {
     Command::new(BIN).args(args).output().expect("runs actinet")
 }
 
+fn assert_ok(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
 fn piston_toml() -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenes/piston.toml")
@@ -47,11 +59,7 @@ fn run_with_layers(tag: &str, duration: &str, dz: &str) -> PathBuf {
         "--set",
         &format!("output.slice_height={dz}"),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     dir
 }
 
@@ -107,18 +115,13 @@ fn synthetic(tag: &str, duration: f64) -> PathBuf {
 fn analyze_recovers_the_known_answers_of_a_synthetic_run() {
     let dir = synthetic("syn", 8.0);
     let out = actinet(&["analyze", dir.to_str().unwrap()]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(
         table.contains("v_s (µm/s)") && table.contains("height exponent"),
         "{table}"
     );
-    let a: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("analysis.json")).unwrap()).unwrap();
+    let a: serde_json::Value = read_json(&dir.join("analysis.json"));
     let f = |k: &str| a[k].as_f64().unwrap_or_else(|| panic!("{k} in {a}"));
     // v = 0.234·t^−0.22; its mean over the samples of [5, 7] s (the SG derivative of this
     // smooth curve is exact to ~1e-7 there)
@@ -183,11 +186,7 @@ fn analyze_of_a_run_shorter_than_its_window_is_an_error_naming_the_option() {
         "--fit-start",
         "0.5",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -199,11 +198,7 @@ fn every_run_draws_overview_png_and_plot_redraws_it() {
     assert_eq!(&bytes[1..4], b"PNG");
     std::fs::remove_file(&png).unwrap();
     let out = actinet(&["plot", dir.to_str().unwrap(), "--svg"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     assert!(png.is_file());
     let svg = std::fs::read_to_string(dir.join("overview.svg")).unwrap();
     for label in [
@@ -276,11 +271,7 @@ print(json.dumps(out))
 fn vtk_export_reads_back_with_the_official_vtk_reader() {
     let dir = small_run();
     let out = actinet(&["export", dir.to_str().unwrap(), "--vtk"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let pvd = dir.join("vtk/positions.pvd");
     let Some(py) = python() else {
         eprintln!(
@@ -475,18 +466,13 @@ fn a_run_whose_overview_cannot_be_drawn_still_succeeds_with_a_warning() {
         "--set",
         "run.duration=0.01",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("warning: overview.png") && err.contains("actinet plot"),
         "{err}"
     );
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value = read_json(&dir.join("summary.json"));
     assert_eq!(summary["status"], "completed");
     let warned = summary["warnings"]
         .as_array()
