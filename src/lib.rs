@@ -15,12 +15,15 @@
 //! functions in the physics use `libm`; reductions run in a fixed order; so outputs are
 //! byte-identical for any `run.threads`.
 
+pub mod analysis;
 pub mod checkpoint;
 pub mod engine;
 pub mod error;
+pub mod export;
 pub mod model;
 pub mod output;
 pub mod physics;
+pub mod plot;
 pub mod rng;
 pub mod run;
 pub mod scene;

@@ -60,6 +60,12 @@ enum Command {
     /// Run one row of a sweep's manifest.csv (the task of a SLURM job array).
     #[command(hide = true)]
     SweepTask(actinet::sweep::cli::TaskArgs),
+    /// Estimate v_s, rho_s, power-law exponents and drag stress of a run (writes analysis.json).
+    Analyze(actinet::analysis::cli::AnalyzeArgs),
+    /// Redraw a run's overview.png from its timeseries.csv.
+    Plot(actinet::plot::cli::PlotArgs),
+    /// Export a run's positions.csv (--vtk: VTK PolyData per sample + .pvd time index).
+    Export(actinet::export::cli::ExportArgs),
 }
 
 fn main() -> ExitCode {
@@ -77,6 +83,9 @@ fn execute(cmd: Command) -> Result<(), String> {
     match cmd {
         Command::Sweep(args) => actinet::sweep::cli::sweep(args),
         Command::SweepTask(args) => actinet::sweep::cli::task(args),
+        Command::Analyze(a) => actinet::analysis::cli::analyze_command(a),
+        Command::Plot(a) => actinet::plot::cli::plot_command(a),
+        Command::Export(a) => actinet::export::cli::export_command(a),
         Command::Check { scene, set } => {
             let (s, warnings) = Scene::load(&scene, &set).map_err(|e| e.to_string())?;
             print!("{}", s.to_resolved_toml());

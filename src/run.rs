@@ -6,7 +6,7 @@ use crate::engine::simulation::Observables;
 use crate::engine::Simulation;
 use crate::error::{NumericsError, RunError};
 use crate::output::atomic::write_atomic;
-use crate::output::{PositionsWriter, Summary, TimeseriesWriter};
+use crate::output::{LayersWriter, PositionsWriter, Summary, TimeseriesWriter};
 use crate::scene::{Scene, Warning};
 use std::path::Path;
 use std::time::Instant;
@@ -24,6 +24,7 @@ pub struct RunOptions {
 pub(crate) struct Outputs {
     pub series: TimeseriesWriter,
     pub positions: Option<PositionsWriter>,
+    pub layers: Option<LayersWriter>,
 }
 
 impl Outputs {
@@ -37,6 +38,9 @@ impl Outputs {
         self.series.write(&o)?;
         if let Some(p) = self.positions.as_mut() {
             p.write(sim.time(), &sim.world)?;
+        }
+        if let Some(l) = self.layers.as_mut() {
+            l.write(sim.time(), &sim.world)?;
         }
         Ok(Ok(()))
     }
@@ -104,6 +108,10 @@ pub fn run(
     let scene_toml = scene.to_resolved_toml();
     write_atomic(&dir.join("scene.toml"), scene_toml.as_bytes())?;
     let want_positions = scene.output.positions;
+    let layers = scene.output.layers.then(|| {
+        let r = scene.piston.as_ref().map_or(0.0, |p| p.radius);
+        (std::f64::consts::PI * r * r, scene.output.slice_height)
+    });
     let sim = Simulation::new(scene);
     let out = Outputs {
         series: TimeseriesWriter::create(dir)?,
@@ -111,6 +119,10 @@ pub fn run(
             Some(PositionsWriter::create(dir)?)
         } else {
             None
+        },
+        layers: match layers {
+            Some((area, dz)) => Some(LayersWriter::create(dir, area, dz)?),
+            None => None,
         },
     };
     let state = Progress {
@@ -144,6 +156,12 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Summary, RunError> {
             "the checkpoint and the scene disagree about output.positions",
         ));
     }
+    if scene.output.layers {
+        return Err(checkpoint::refused(
+            dir,
+            "runs with output.layers = true cannot be resumed yet (layers.csv is not checkpointed)",
+        ));
+    }
     let sim = Simulation::from_state(scene, world, counters, last);
     let out = Outputs {
         series: TimeseriesWriter::reopen(dir, timeseries_bytes)?,
@@ -151,6 +169,7 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Summary, RunError> {
             Some(len) => Some(PositionsWriter::reopen(dir, len)?),
             None => None,
         },
+        layers: None,
     };
     let state = Progress {
         scene_toml,
@@ -258,7 +277,12 @@ fn drive(
     if let Some(p) = out.positions {
         p.finish()?;
     }
-    let summary = summarise(&sim, failure.as_ref(), wall, state.warnings);
+    if let Some(l) = out.layers {
+        l.finish()?;
+    }
+    let mut warnings = state.warnings;
+    warnings.extend(crate::plot::overview::after_run(dir));
+    let summary = summarise(&sim, failure.as_ref(), wall, warnings);
     summary.write(dir)?;
     match failure {
         Some(e) => Err(e.into()),

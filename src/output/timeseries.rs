@@ -150,9 +150,14 @@ impl TimeseriesWriter {
 pub struct PositionsWriter(Appender);
 
 impl PositionsWriter {
-    /// Creates the file and writes the header `time,filament,vertex,x,y,z`.
+    /// Creates the file and writes the header `time,filament,vertex,x,y,z,birth_time` (SCENE.md's
+    /// columns, then the filament's creation time in s, added for `actinet export`).
     pub fn create(dir: &Path) -> Result<Self, RunError> {
-        Appender::create(dir.join("positions.csv"), "time,filament,vertex,x,y,z").map(Self)
+        Appender::create(
+            dir.join("positions.csv"),
+            "time,filament,vertex,x,y,z,birth_time",
+        )
+        .map(Self)
     }
 
     /// Continues an existing file after its first `len` bytes (see [`Self::durable_len`]).
@@ -165,8 +170,12 @@ impl PositionsWriter {
         let a = &mut self.0;
         for f in &world.filaments {
             for (k, p) in world.positions[f.range()].iter().enumerate() {
-                writeln!(a.out, "{time},{},{k},{},{},{}", f.id, p.x, p.y, p.z)
-                    .map_err(|e| RunError::output(&a.path, e))?;
+                writeln!(
+                    a.out,
+                    "{time},{},{k},{},{},{},{}",
+                    f.id, p.x, p.y, p.z, f.birth_time
+                )
+                .map_err(|e| RunError::output(&a.path, e))?;
             }
         }
         Ok(())

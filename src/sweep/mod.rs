@@ -157,8 +157,17 @@ pub fn execute(out: &Path, name: &str, resolved: &str) -> Result<(), String> {
     }
     let file = plan_file(out, name).display().to_string();
     let (scene, warnings) = Scene::from_toml_str(resolved, &file).map_err(|e| e.to_string())?;
-    let result =
-        std::panic::catch_unwind(|| run(scene, warnings, &dir, &RunOptions { progress: false }));
+    let result = std::panic::catch_unwind(|| {
+        run(
+            scene,
+            warnings,
+            &dir,
+            &RunOptions {
+                progress: false,
+                ..Default::default()
+            },
+        )
+    });
     let error = match result {
         Ok(Ok(_)) => return Ok(()),
         Ok(Err(RunError::Numerics(e))) => return Err(e.to_string()),
