@@ -63,14 +63,15 @@ pub fn overview_figure(dir: &Path) -> Result<Figure, PlotError> {
         ],
         columns: 2,
         panel_size: (800, 560),
-        caption: scene.map(|v| scene_caption(&v, dir)),
+        caption: scene.map(|v| scene_caption(&v)),
     })
 }
 
-/// One line naming the run: folder, σ0, seed (read from the resolved scene, best effort).
-fn scene_caption(v: &toml::Table, dir: &Path) -> String {
+/// One line naming the run: σ0, seed, dt, version (read from the resolved scene, best effort;
+/// never the folder, so that the same scene and seed draw the same bytes anywhere).
+fn scene_caption(v: &toml::Table) -> String {
     let get = |sec: &str, key: &str| v.get(sec).and_then(|s| s.get(key)).map(|x| x.to_string());
-    let mut parts = vec![format!("run {}", dir.display())];
+    let mut parts = Vec::new();
     if let Some(s) = get("lid", "stress") {
         parts.push(format!("σ₀ = {s} Pa"));
     } else {
@@ -81,6 +82,9 @@ fn scene_caption(v: &toml::Table, dir: &Path) -> String {
     }
     if let Some(s) = get("run", "dt") {
         parts.push(format!("dt = {s} s"));
+    }
+    if let Some(s) = v.get("actinet_version") {
+        parts.push(format!("actinet {s}"));
     }
     parts.join(",  ")
 }
