@@ -15,6 +15,7 @@
 //! functions in the physics use `libm`; reductions run in a fixed order; so outputs are
 //! byte-identical for any `run.threads`.
 
+pub mod accuracy;
 pub mod engine;
 pub mod error;
 pub mod model;

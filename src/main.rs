@@ -44,6 +44,15 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Measure the speed–accuracy trade of dt, segmentation and solver settings (ACCURACY.md).
+    Accuracy {
+        /// Short runs and few settings (about a minute), for a smoke test.
+        #[arg(long)]
+        quick: bool,
+        /// Output folder for accuracy.csv, the plots and ACCURACY.md.
+        #[arg(long, default_value = "accuracy")]
+        out: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -59,6 +68,7 @@ fn main() -> ExitCode {
 
 fn execute(cmd: Command) -> Result<(), String> {
     match cmd {
+        Command::Accuracy { quick, out } => actinet::accuracy::command(quick, &out),
         Command::Check { scene, set } => {
             let (s, warnings) = Scene::load(&scene, &set).map_err(|e| e.to_string())?;
             print!("{}", s.to_resolved_toml());

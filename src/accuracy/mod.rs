@@ -1,0 +1,58 @@
+//! `actinet accuracy`: the speed–accuracy study. For each approximation knob (dt, segmentation,
+//! solver tolerance, contact iterations) it measures the error of the validation observables
+//! against their closed forms (ratchet, lid, thermal stall, drag, bending) and of a small
+//! network's observables against a converged reference, with standard errors from seeded
+//! replicates and the cost from the runs' own timing; it writes `accuracy.csv`, log–log plots,
+//! the fitted convergence orders in dt and `ACCURACY.md`.
+//!
+//! The limits that `actinet check` enforces live in [`limits`], next to the study that measured
+//! them.
+
+pub mod limits;
+pub mod network;
+pub mod report;
+pub mod single;
+pub mod stats;
+pub mod study;
+pub mod svg;
+pub mod thermal;
+
+use std::path::Path;
+use std::time::Instant;
+pub use study::{Family, Row, Scale, Setting};
+
+/// Every family of the study, in table order.
+pub const FAMILIES: [&Family; 6] = [
+    &single::LID,
+    &single::RATCHET,
+    &single::STALL,
+    &thermal::DRAG,
+    &thermal::BENDING,
+    &network::NETWORK,
+];
+
+/// Runs the study at `scale` (progress lines to `log`) and returns its rows and wall time (s).
+pub fn run_study(scale: Scale, log: &mut dyn FnMut(&str)) -> (Vec<Row>, f64) {
+    let started = Instant::now();
+    let mut rows = Vec::new();
+    for f in FAMILIES {
+        let t = Instant::now();
+        rows.extend(study::run_family(f, scale, log));
+        log(&format!("{}: {:.1} s", f.name, t.elapsed().as_secs_f64()));
+    }
+    (rows, started.elapsed().as_secs_f64())
+}
+
+/// `actinet accuracy [--quick] --out DIR`: runs the study and writes `DIR/accuracy.csv`, the
+/// plots and `DIR/ACCURACY.md`.
+pub fn command(quick: bool, out: &Path) -> Result<(), String> {
+    let scale = if quick { Scale::Quick } else { Scale::Full };
+    let (rows, wall) = run_study(scale, &mut |line| eprintln!("actinet: {line}"));
+    report::write(out, scale, &rows, wall)?;
+    eprintln!(
+        "actinet: accuracy study ({}) in {wall:.0} s -> {}",
+        if quick { "quick" } else { "full" },
+        out.join("ACCURACY.md").display()
+    );
+    Ok(())
+}

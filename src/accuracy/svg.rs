@@ -1,0 +1,168 @@
+//! A minimal self-contained SVG writer for log–log line plots with error bars: axes with
+//! decade ticks, axis labels (with units), a legend. Enough for the study's figures; the shared
+//! plotting module can replace it.
+
+use std::fmt::Write;
+
+/// One curve: points (x, y, standard error of y), drawn as a polyline with markers; points with
+/// y ≤ 0 cannot be drawn on a log axis and are skipped.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend text.
+    pub name: String,
+    /// (x, y, stderr of y).
+    pub points: Vec<(f64, f64, f64)>,
+}
+
+/// A log–log plot.
+#[derive(Debug, Clone)]
+pub struct LogLogPlot {
+    /// Title above the frame.
+    pub title: String,
+    /// x-axis label, with its unit.
+    pub x_label: String,
+    /// y-axis label, with its unit.
+    pub y_label: String,
+    /// The curves.
+    pub series: Vec<Series>,
+}
+
+const COLORS: [&str; 8] = [
+    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf",
+];
+const W: f64 = 720.0;
+const H: f64 = 480.0;
+const LEFT: f64 = 80.0;
+const RIGHT: f64 = 230.0;
+const TOP: f64 = 40.0;
+const BOTTOM: f64 = 60.0;
+
+fn decade_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| *v > 0.0 && v.is_finite()) {
+        lo = lo.min(v.log10());
+        hi = hi.max(v.log10());
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let (lo, hi) = (lo.floor(), hi.ceil());
+    (lo, if hi > lo { hi } else { lo + 1.0 })
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+impl LogLogPlot {
+    /// The SVG document.
+    pub fn to_svg(&self) -> String {
+        let pts = || self.series.iter().flat_map(|s| s.points.iter());
+        let (x0, x1) = decade_range(pts().map(|p| p.0));
+        let (y0, y1) = decade_range(pts().filter(|p| p.1 > 0.0).map(|p| p.1));
+        let (pw, ph) = (W - LEFT - RIGHT, H - TOP - BOTTOM);
+        let sx = |x: f64| LEFT + (x.log10() - x0) / (x1 - x0) * pw;
+        let sy = |y: f64| TOP + ph - (y.max(10f64.powf(y0)).log10() - y0) / (y1 - y0) * ph;
+        let mut o = String::new();
+        let _ = writeln!(
+            o,
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{W}\" height=\"{H}\" \
+             font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"{W}\" height=\"{H}\" \
+             fill=\"white\"/>\n<text x=\"{}\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">{}</text>\n\
+             <rect x=\"{LEFT}\" y=\"{TOP}\" width=\"{pw}\" height=\"{ph}\" fill=\"none\" stroke=\"black\"/>",
+            LEFT + pw / 2.0,
+            esc(&self.title)
+        );
+        for d in x0 as i32..=x1 as i32 {
+            let x = sx(10f64.powi(d));
+            let _ = writeln!(
+                o,
+                "<line x1=\"{x:.1}\" y1=\"{TOP}\" x2=\"{x:.1}\" y2=\"{:.1}\" stroke=\"#ddd\"/>\
+                 <text x=\"{x:.1}\" y=\"{:.1}\" text-anchor=\"middle\">1e{d}</text>",
+                TOP + ph,
+                TOP + ph + 18.0
+            );
+        }
+        for d in y0 as i32..=y1 as i32 {
+            let y = sy(10f64.powi(d));
+            let _ = writeln!(
+                o,
+                "<line x1=\"{LEFT}\" y1=\"{y:.1}\" x2=\"{:.1}\" y2=\"{y:.1}\" stroke=\"#ddd\"/>\
+                 <text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">1e{d}</text>",
+                LEFT + pw,
+                LEFT - 6.0,
+                y + 4.0
+            );
+        }
+        let _ = writeln!(
+            o,
+            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{}</text>\n\
+             <text transform=\"translate(20,{:.1}) rotate(-90)\" text-anchor=\"middle\">{}</text>",
+            LEFT + pw / 2.0,
+            H - 15.0,
+            esc(&self.x_label),
+            TOP + ph / 2.0,
+            esc(&self.y_label)
+        );
+        for (i, s) in self.series.iter().enumerate() {
+            let c = COLORS[i % COLORS.len()];
+            let drawn: Vec<&(f64, f64, f64)> = s.points.iter().filter(|p| p.1 > 0.0).collect();
+            let line: Vec<String> = drawn
+                .iter()
+                .map(|p| format!("{:.1},{:.1}", sx(p.0), sy(p.1)))
+                .collect();
+            let _ = writeln!(
+                o,
+                "<polyline points=\"{}\" fill=\"none\" stroke=\"{c}\" stroke-width=\"1.5\"/>",
+                line.join(" ")
+            );
+            for p in drawn {
+                let (x, y) = (sx(p.0), sy(p.1));
+                let _ = writeln!(o, "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"3\" fill=\"{c}\"/>");
+                if p.2 > 0.0 && p.2.is_finite() {
+                    let _ = writeln!(
+                        o,
+                        "<line x1=\"{x:.1}\" y1=\"{:.1}\" x2=\"{x:.1}\" y2=\"{:.1}\" stroke=\"{c}\"/>",
+                        sy((p.1 - p.2).max(p.1 * 1e-3)),
+                        sy(p.1 + p.2)
+                    );
+                }
+            }
+            let ly = TOP + 10.0 + 18.0 * i as f64;
+            let lx = LEFT + pw + 12.0;
+            let _ = writeln!(
+                o,
+                "<line x1=\"{lx:.1}\" y1=\"{ly:.1}\" x2=\"{:.1}\" y2=\"{ly:.1}\" stroke=\"{c}\" \
+                 stroke-width=\"2\"/><text x=\"{:.1}\" y=\"{:.1}\">{}</text>",
+                lx + 20.0,
+                lx + 26.0,
+                ly + 4.0,
+                esc(&s.name)
+            );
+        }
+        o.push_str("</svg>\n");
+        o
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn svg_has_axes_series_and_skips_non_positive_points() {
+        let p = LogLogPlot {
+            title: "t <1>".into(),
+            x_label: "dt (s)".into(),
+            y_label: "error".into(),
+            series: vec![Series {
+                name: "a".into(),
+                points: vec![(1e-4, 1e-2, 1e-3), (1e-3, 0.0, 0.0), (1e-2, 1.0, 0.0)],
+            }],
+        };
+        let s = p.to_svg();
+        assert!(s.starts_with("<svg") && s.ends_with("</svg>\n"));
+        assert!(s.contains("t &lt;1&gt;") && s.contains("dt (s)") && s.contains("1e-4"));
+        assert_eq!(s.matches("<circle").count(), 2);
+    }
+}
