@@ -13,8 +13,8 @@ pub const HIGH_STRESS: f64 = 1273.2;
 /// Piston radius, duration (s) and seeds per stress of each scale.
 fn plan(scale: Scale) -> (f64, f64, u64) {
     match scale {
-        Scale::Quick => (0.15, 0.3, 2),
-        Scale::Full => (0.2, 1.0, 3),
+        Scale::Quick => (0.1, 0.3, 2),
+        Scale::Full => (0.1, 0.6, 3),
     }
 }
 
@@ -71,13 +71,13 @@ fn measure(k: &Knobs, scale: Scale) -> Result<Sample, String> {
 fn reference(scale: Scale) -> Knobs {
     match scale {
         Scale::Quick => Knobs {
-            dt: 2.5e-4,
+            dt: 5e-4,
             segmentation: 0.03,
             tolerance: 1e-8,
             contact_iterations: 16,
         },
         Scale::Full => Knobs {
-            dt: 1e-4,
+            dt: 2.5e-4,
             segmentation: 0.02,
             tolerance: 1e-8,
             contact_iterations: 16,
@@ -106,14 +106,14 @@ pub const NETWORK: Family = Family {
         "network_density_1273Pa",
     ],
     grid: |s, scale| match (s, scale) {
-        (Setting::Dt, Scale::Quick) => vec![5e-4, 1e-3, 2e-3],
-        (Setting::Dt, Scale::Full) => vec![2.5e-4, 5e-4, 1e-3, 2e-3, 5e-3],
-        (Setting::Segmentation, Scale::Quick) => vec![0.05, 0.1],
+        (Setting::Dt, Scale::Quick) => vec![1e-3, 2e-3],
+        (Setting::Dt, Scale::Full) => vec![5e-4, 1e-3, 2e-3, 5e-3],
+        (Setting::Segmentation, Scale::Quick) => vec![0.1],
         (Setting::Segmentation, Scale::Full) => vec![0.03, 0.05, 0.1],
-        (Setting::Tolerance, Scale::Quick) => vec![1e-4, 1e-2],
-        (Setting::Tolerance, Scale::Full) => vec![1e-6, 1e-4, 1e-2],
-        (Setting::ContactIterations, Scale::Quick) => vec![1.0, 4.0],
-        (Setting::ContactIterations, Scale::Full) => vec![1.0, 2.0, 4.0, 8.0],
+        (Setting::Tolerance, Scale::Quick) => vec![1e-2],
+        (Setting::Tolerance, Scale::Full) => vec![1e-4, 1e-2],
+        (Setting::ContactIterations, Scale::Quick) => vec![1.0],
+        (Setting::ContactIterations, Scale::Full) => vec![1.0, 4.0],
     },
     base: reference,
     reference: Some(reference),

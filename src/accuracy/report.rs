@@ -141,7 +141,10 @@ pub fn write(dir: &Path, scale: Scale, rows: &[Row], wall_s: f64) -> Result<(), 
             }
         }
     }
-    write_file(&dir.join("ACCURACY.md"), &markdown(scale, rows, wall_s, &plots))
+    write_file(
+        &dir.join("ACCURACY.md"),
+        &markdown(scale, rows, wall_s, &plots),
+    )
 }
 
 fn fmt_err(r: &Row) -> String {
@@ -179,14 +182,26 @@ pub fn markdown(scale: Scale, rows: &[Row], wall_s: f64, plots: &[(Setting, Stri
           | observable | order | dt used (s) |\n|---|---|---|\n";
     for ord in orders(rows, Setting::Dt) {
         let used: Vec<String> = ord.used.iter().map(|v| format!("{v:e}")).collect();
-        let _ = writeln!(o, "| {} | {:.2} | {} |", ord.observable, ord.slope, used.join(", "));
+        let _ = writeln!(
+            o,
+            "| {} | {:.2} | {} |",
+            ord.observable,
+            ord.slope,
+            used.join(", ")
+        );
     }
     let seg = orders(rows, Setting::Segmentation);
     if !seg.is_empty() {
         o += "\nOrder in the segmentation, same rule:\n\n| observable | order | ds used (µm) |\n|---|---|---|\n";
         for ord in seg {
             let used: Vec<String> = ord.used.iter().map(|v| format!("{v}")).collect();
-            let _ = writeln!(o, "| {} | {:.2} | {} |", ord.observable, ord.slope, used.join(", "));
+            let _ = writeln!(
+                o,
+                "| {} | {:.2} | {} |",
+                ord.observable,
+                ord.slope,
+                used.join(", ")
+            );
         }
     }
     o += "\n## Recommended settings\n\n";
@@ -206,7 +221,11 @@ pub fn markdown(scale: Scale, rows: &[Row], wall_s: f64, plots: &[(Setting, Stri
             r.value,
             r.observable,
             fmt_err(r),
-            if r.ok() && r.noise_dominated() { "yes" } else { "" },
+            if r.ok() && r.noise_dominated() {
+                "yes"
+            } else {
+                ""
+            },
             r.cost.wall_per_sim_s(),
             r.cost.us_per_vertex_step(),
             r.status.chars().take(90).collect::<String>()

@@ -16,6 +16,8 @@ const K_C: f64 = 1000.0;
 const AREA: f64 = PI * 0.5 * 0.5;
 /// Load held by the AFM lid (pN).
 pub const LOAD: f64 = 2.0;
+/// A low load (pN): the growth–force feedback is fastest, |v'(F)|·K·dt = 2 at dt = 3.9e-3 s.
+pub const LOW_LOAD: f64 = 0.25;
 
 /// v(F) = v0·e^(−F/f0) − v_dep (µm/s).
 pub fn v_law(f: f64) -> f64 {
@@ -36,16 +38,16 @@ fn filament() -> String {
 
 /// One anchored vertical filament pushing the AFM lid held at `LOAD`, α = 1; the tip starts
 /// 20 nm deeper than its equilibrium penetration below a lid at 0.3 µm.
-fn afm_scene(kt: f64) -> String {
+fn afm_scene(kt: f64, load: f64) -> String {
     let h0 = 0.3;
-    let base = h0 + LOAD / K_C + 0.02 - 0.1;
+    let base = h0 + load / K_C + 0.02 - 0.1;
     format!(
         "[run]\ndt = 5e-4\n[medium]\nkT = {kt}\nviscosity = 0.1\n\
          [piston]\nradius = 0.5\ninitial_height = {h0}\nconfine_stiffness = {K_C}\n\
          [lid]\nstress = {}\nattenuation = 1.0\nmax_step = 0.002\n{}\
          [[filaments]]\nminus_end = [0, 0, {base}]\ndirection = [0, 0, 1]\nlength = 0.1\n\
          anchored = true\n",
-        LOAD / AREA,
+        load / AREA,
         filament()
     )
 }
@@ -64,34 +66,40 @@ fn contact_grid(scale: Scale) -> Vec<f64> {
     }
 }
 
-/// Deterministic AFM run (kT = 0): lid velocity against v(F0) and the mean measured lid force
-/// against F0. At α = 1 the tip feels exactly F0, so the velocity error is rounding; the
+/// Deterministic AFM runs (kT = 0) at `LOAD` and `LOW_LOAD`: lid velocity against v(F0) and
+/// the mean measured lid force against F0. At α = 1 the tip feels exactly F0, so the velocity error is rounding; the
 /// measured force exceeds F0 by the controller lag α·K·v·dt (§2e identity 1), first order in dt.
 /// Counted in steps (150 of transient, 200 measured), since the controller contracts per step.
+/// The growth–force feedback contracts the tip error by 1 − K·dt·|v'(F)| per step: beyond
+/// K·dt·v0·e^(−F/f0)/f0 = 2 it diverges into the ±max_step cycle (at the low load, dt > 3.9e-3 s).
 fn measure_lid(k: &Knobs, _: Scale) -> Result<Sample, String> {
-    let mut t = TimedSim::new(&afm_scene(0.0), k, 1)?;
-    t.advance(150, |_, _| {})?;
-    let h0 = t.sim.world.lid_height.unwrap_or(0.0);
-    let mut force = 0.0;
-    t.advance(200, |_, r| force += r.lid_stress * AREA)?;
-    let v = (t.sim.world.lid_height.unwrap_or(0.0) - h0) / (200.0 * k.dt);
-    Ok(Sample {
-        values: vec![
-            Value {
-                observable: "lid_force",
-                mean: force / 200.0,
-                stderr: 0.0,
-                expected: Some(LOAD),
-            },
-            Value {
-                observable: "ratchet_velocity_kT0",
-                mean: v,
-                stderr: 0.0,
-                expected: Some(v_law(LOAD)),
-            },
-        ],
-        cost: t.cost(),
-    })
+    let mut values = Vec::new();
+    let mut cost = super::study::Cost::default();
+    for (load, names) in [
+        (LOAD, ["lid_force", "ratchet_velocity_kT0"]),
+        (LOW_LOAD, ["lid_force_low", "ratchet_velocity_kT0_low"]),
+    ] {
+        let mut t = TimedSim::new(&afm_scene(0.0, load), k, 1)?;
+        t.advance(150, |_, _| {})?;
+        let h0 = t.sim.world.lid_height.unwrap_or(0.0);
+        let mut force = 0.0;
+        t.advance(200, |_, r| force += r.lid_stress * AREA)?;
+        let v = (t.sim.world.lid_height.unwrap_or(0.0) - h0) / (200.0 * k.dt);
+        values.push(Value {
+            observable: names[0],
+            mean: force / 200.0,
+            stderr: 0.0,
+            expected: Some(load),
+        });
+        values.push(Value {
+            observable: names[1],
+            mean: v,
+            stderr: 0.0,
+            expected: Some(v_law(load)),
+        });
+        cost += t.cost();
+    }
+    Ok(Sample { values, cost })
 }
 
 /// The deterministic AFM family.
@@ -99,13 +107,19 @@ pub const LID: Family = Family {
     name: "lid",
     describe: |_| {
         format!(
-            "one clamped filament pushing the AFM lid held at {LOAD} pN (α = 1, K = {K_C} pN/µm, \
-             kT = 0): mean measured lid force vs F0 and lid velocity vs v(F0) = {:.4} µm/s; 150 \
-             transient + 200 measured steps",
-            v_law(LOAD)
+            "one clamped filament pushing the AFM lid held at F0 = {LOAD} pN and {LOW_LOAD} pN \
+             (`_low`) (α = 1, K = {K_C} pN/µm, kT = 0): mean measured lid force vs F0 and lid \
+             velocity vs v(F0) = {:.4} and {:.4} µm/s; 150 transient + 200 measured steps",
+            v_law(LOAD),
+            v_law(LOW_LOAD)
         )
     },
-    observables: &["lid_force", "ratchet_velocity_kT0"],
+    observables: &[
+        "lid_force",
+        "ratchet_velocity_kT0",
+        "lid_force_low",
+        "ratchet_velocity_kT0_low",
+    ],
     grid: |s, scale| match s {
         Setting::Dt => dt_grid(scale),
         _ => vec![],
@@ -124,7 +138,7 @@ fn measure_ratchet(k: &Knobs, scale: Scale) -> Result<Sample, String> {
     let mut v = Vec::new();
     let mut cost = super::study::Cost::default();
     for seed in 1..=seeds {
-        let mut t = TimedSim::new(&afm_scene(0.0042), k, seed)?;
+        let mut t = TimedSim::new(&afm_scene(0.0042, LOAD), k, seed)?;
         let warm = t.steps_for(0.1);
         t.advance(warm, |_, _| {})?;
         let h0 = t.sim.world.lid_height.unwrap_or(0.0);
@@ -184,7 +198,12 @@ pub fn stall_scene() -> String {
 
 /// Mean wall force σ_top·S (pN) over [`start`, `end`] s with its batch-means standard error
 /// (20 batches), sampled every 0.01 s (or every step when dt is longer).
-pub fn stall_force_with_noise(k: &Knobs, seed: u64, start: f64, end: f64) -> Result<(f64, f64, TimedSim), String> {
+pub fn stall_force_with_noise(
+    k: &Knobs,
+    seed: u64,
+    start: f64,
+    end: f64,
+) -> Result<(f64, f64, TimedSim), String> {
     let mut t = TimedSim::new(&stall_scene(), k, seed)?;
     let every = ((0.01 / k.dt).round() as usize).max(1);
     let first = t.steps_for(start);

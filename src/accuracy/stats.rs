@@ -53,7 +53,10 @@ mod tests {
 
     #[test]
     fn slope_of_a_power_law() {
-        let pts: Vec<(f64, f64)> = [1e-4, 1e-3, 1e-2].iter().map(|&x| (x, 3.0 * x * x)).collect();
+        let pts: Vec<(f64, f64)> = [1e-4, 1e-3, 1e-2]
+            .iter()
+            .map(|&x| (x, 3.0 * x * x))
+            .collect();
         assert!((log_log_slope(&pts).unwrap() - 2.0).abs() < 1e-12);
         assert!(log_log_slope(&pts[..1]).is_none());
     }

@@ -150,8 +150,9 @@ impl TimedSim {
     /// Builds the scene `text` with `knobs` and `seed`; an invalid combination is an error
     /// naming the key.
     pub fn new(text: &str, knobs: &Knobs, seed: u64) -> Result<TimedSim, String> {
-        let (scene, _) = Scene::from_toml_with_overrides(text, "accuracy scene", &knobs.overrides(seed))
-            .map_err(|e| e.to_string())?;
+        let (scene, _) =
+            Scene::from_toml_with_overrides(text, "accuracy scene", &knobs.overrides(seed))
+                .map_err(|e| e.to_string())?;
         let sim = Simulation::new(scene);
         let started_steps = sim.world.step;
         Ok(TimedSim {

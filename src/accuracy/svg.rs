@@ -51,7 +51,9 @@ fn decade_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 impl LogLogPlot {
@@ -118,7 +120,10 @@ impl LogLogPlot {
             );
             for p in drawn {
                 let (x, y) = (sx(p.0), sy(p.1));
-                let _ = writeln!(o, "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"3\" fill=\"{c}\"/>");
+                let _ = writeln!(
+                    o,
+                    "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"3\" fill=\"{c}\"/>"
+                );
                 if p.2 > 0.0 && p.2.is_finite() {
                     let _ = writeln!(
                         o,

@@ -72,7 +72,7 @@ fn drag_plan(scale: Scale) -> (u64, usize, usize) {
     }
 }
 
-/// Pooled COM diffusion Σ(Δx_c²)/(2·dt·M) per seed, against kT/Γ(L). The COM moves by
+/// COM diffusion Σ(Δx_c²)/(2·dt·M) per filament (SE over filaments and seeds), against kT/Γ(L). The COM moves by
 /// dt/Γ·Σξ exactly whatever dt and stiffness, so this error is statistical at every setting.
 fn measure_drag(k: &Knobs, scale: Scale) -> Result<Sample, String> {
     let (seeds, n, steps) = drag_plan(scale);
@@ -81,16 +81,16 @@ fn measure_drag(k: &Knobs, scale: Scale) -> Result<Sample, String> {
     for seed in 1..=seeds {
         let mut t = TimedSim::new(&free_scene(DRAG_L, n, 2.0), k, seed)?;
         let mut prev = centres(&t.sim);
-        let (mut sum, mut m) = (0.0, 0usize);
+        let mut sum = vec![0.0; n];
         t.advance(steps, |sim, _| {
             let cur = centres(sim);
-            for (a, b) in cur.iter().zip(&prev) {
-                sum += (a - b).norm_squared();
-                m += 3;
+            for ((a, b), s) in cur.iter().zip(&prev).zip(sum.iter_mut()) {
+                *s += (a - b).norm_squared();
             }
             prev = cur;
         })?;
-        d.push(sum / (2.0 * k.dt * m as f64));
+        // one independent estimate per filament (3·steps component increments each)
+        d.extend(sum.iter().map(|s| s / (2.0 * k.dt * 3.0 * steps as f64)));
         cost += t.cost();
     }
     let (mean, stderr) = mean_se(&d);
@@ -111,8 +111,8 @@ pub const DRAG: Family = Family {
     describe: |scale| {
         let (seeds, n, steps) = drag_plan(scale);
         format!(
-            "{n} free {DRAG_L} µm filaments, {steps} steps, {seeds} seeds: pooled centre-of-mass \
-             diffusion vs kT/Γ(L) = {:.5} µm²/s",
+            "{n} free {DRAG_L} µm filaments, {steps} steps, {seeds} seeds: centre-of-mass diffusion \
+             (SE over filaments) vs kT/Γ(L) = {:.5} µm²/s",
             KT / drag::filament_drag(DRAG_L, R, ETA)
         )
     },
@@ -193,10 +193,7 @@ fn measure_bending(k: &Knobs, scale: Scale) -> Result<Sample, String> {
             add_mode_squares(&sim.world.positions[f.range()], &table, a);
         }
     })?;
-    let per_filament: Vec<f64> = acc
-        .iter()
-        .map(|a| a[MODE] / (2.0 * steps as f64))
-        .collect();
+    let per_filament: Vec<f64> = acc.iter().map(|a| a[MODE] / (2.0 * steps as f64)).collect();
     let (mean, stderr) = mean_se(&per_filament);
     let q = MODE as f64 * PI / BEND_L;
     Ok(Sample {

@@ -155,6 +155,8 @@ pub struct ContactSearch {
     segment_local: Vec<u32>,
     /// Per filament: (mother index, mother segment of the junction) for daughters.
     junction: Vec<Option<(u32, u32)>>,
+    /// Segment grids built so far (one per call of `steric_couplings`).
+    builds: u64,
 }
 
 /// Branch settings of a step.
@@ -177,6 +179,11 @@ pub fn junction_segment(mother_len: f64, vertices: u32, s: f64) -> (u32, f64) {
 }
 
 impl ContactSearch {
+    /// Segment grids built so far: zero for a scene without `[steric]`.
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+
     /// Appends to `out` the candidate steric contacts among the segments of `world` (pairs of
     /// different filaments closer than 2r + margin; a daughter's first segment and the mother
     /// segments next to its junction are excluded). `pinned(v)` tells clamped vertices.
@@ -220,6 +227,7 @@ impl ContactSearch {
         let reach = c.contact + c.margin;
         let cell = longest + reach;
         self.grid.build(&self.midpoints, cell);
+        self.builds += 1;
         let pos = &world.positions;
         let (sv, sf, sl, junction) = (
             &self.segment_vertex,

@@ -117,10 +117,15 @@ impl BottomSegments {
     }
 }
 
-/// Runs the nucleator stage of one step at simulated time `time`.
-pub fn step(world: &mut World, scene: &Scene, time: f64, bottom: &mut BottomSegments) {
-    let Some(np) = &scene.nucleators else { return };
-    let Some(piston) = &scene.piston else { return };
+/// Runs the nucleator stage of one step at simulated time `time`; returns whether it ran (a
+/// scene without `[nucleators]` or `[piston]` has no nucleator stage and pays nothing).
+pub fn step(world: &mut World, scene: &Scene, time: f64, bottom: &mut BottomSegments) -> bool {
+    let Some(np) = &scene.nucleators else {
+        return false;
+    };
+    let Some(piston) = &scene.piston else {
+        return false;
+    };
     let dt = scene.run.dt;
     let radius = piston.radius;
     let any_free = world
@@ -187,6 +192,7 @@ pub fn step(world: &mut World, scene: &Scene, time: f64, bottom: &mut BottomSegm
         add_daughter(world, scene, np, mi, arclength, phi, time);
     }
     create_nucleators(world, scene, np, radius);
+    true
 }
 
 fn reflect_into_disk(x: f64, y: f64, radius: f64) -> (f64, f64) {

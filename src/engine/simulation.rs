@@ -84,6 +84,12 @@ pub struct Counters {
     pub lid_clipped_steps: u64,
     /// Steps at which the lid sat at its floor l_eq.
     pub lid_floor_steps: u64,
+    /// Steric segment grids built (0 without `[steric]`).
+    pub grid_builds: u64,
+    /// Steps that ran the nucleator stage (0 without `[nucleators]`).
+    pub nucleator_updates: u64,
+    /// Steps at which the AFM moved the lid (0 without `[lid]`).
+    pub lid_updates: u64,
 }
 
 /// What one step measured.
@@ -211,7 +217,10 @@ impl Simulation {
 
     /// Counters so far.
     pub fn counters(&self) -> Counters {
-        self.counters
+        Counters {
+            grid_builds: self.contacts.builds(),
+            ..self.counters
+        }
     }
 
     /// What the last step measured.
@@ -230,7 +239,9 @@ impl Simulation {
     pub fn step(&mut self) -> Result<StepReport, NumericsError> {
         self.constants.walls = self.walls();
         let time = self.time();
-        nucleation::step(&mut self.world, &self.scene, time, &mut self.bottom);
+        if nucleation::step(&mut self.world, &self.scene, time, &mut self.bottom) {
+            self.counters.nucleator_updates += 1;
+        }
         let outcome = self.mechanics();
         self.check_health(&outcome)?;
         self.grow();
@@ -250,6 +261,7 @@ impl Simulation {
                 self.counters.lid_floor_steps += 1;
             }
             self.world.lid_height = Some(next);
+            self.counters.lid_updates += 1;
         }
         self.world.step += 1;
         Ok(report)
