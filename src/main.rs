@@ -52,6 +52,9 @@ enum Command {
         /// Output folder for accuracy.csv, the plots and ACCURACY.md.
         #[arg(long, default_value = "accuracy")]
         out: PathBuf,
+        /// Run only these observable families (lid, ratchet, stall, drag, bending, network).
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
     },
 }
 
@@ -68,7 +71,7 @@ fn main() -> ExitCode {
 
 fn execute(cmd: Command) -> Result<(), String> {
     match cmd {
-        Command::Accuracy { quick, out } => actinet::accuracy::command(quick, &out),
+        Command::Accuracy { quick, out, only } => actinet::accuracy::command(quick, &only, &out),
         Command::Check { scene, set } => {
             let (s, warnings) = Scene::load(&scene, &set).map_err(|e| e.to_string())?;
             print!("{}", s.to_resolved_toml());

@@ -17,8 +17,10 @@
 //! y → a_n (θ_i = (y_{i+1} − y_i)/b). At dt = 0 this reproduces kT/(κ q_eff²) (asserted to 1e-9).
 
 use crate::common::{mean_se, run, sim};
+// the mode estimator of REFERENCE.md §2c, shared with the speed–accuracy study
+use actinet::accuracy::thermal::{add_mode_squares, dct_table};
 use actinet::engine::Simulation;
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 
 const KAPPA: f64 = 0.04;
@@ -46,46 +48,6 @@ fn free(n: usize, dt: f64, ds: f64, kt: f64, seed: u64) -> Simulation {
     sim(&s)
 }
 
-/// DCT-II weights cos(nπ(i+½)/N)·b·√(2/L) for n = 1..=nmax, i = 0..N.
-fn dct_table(nseg: usize, nmax: usize) -> Vec<Vec<f64>> {
-    let b = L / nseg as f64;
-    (0..=nmax)
-        .map(|n| {
-            (0..nseg)
-                .map(|i| {
-                    (PI * n as f64 * (i as f64 + 0.5) / nseg as f64).cos() * b * (2.0 / L).sqrt()
-                })
-                .collect()
-        })
-        .collect()
-}
-
-/// Adds Σ over the two planes of a_n² for n = 1..=nmax to `acc[n]`.
-fn add_mode_squares(p: &[Vector3<f64>], table: &[Vec<f64>], acc: &mut [f64]) {
-    let nseg = p.len() - 1;
-    let e = (p[nseg] - p[0]).normalize();
-    let helper = if e.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    let p1 = (helper - e * helper.dot(&e)).normalize();
-    let p2 = e.cross(&p1);
-    let mut a = vec![[0.0; 2]; table.len()];
-    for i in 0..nseg {
-        let t = p[i + 1] - p[i];
-        let (te, t1, t2) = (t.dot(&e), t.dot(&p1), t.dot(&p2));
-        let th = [t1.atan2(te), t2.atan2(te)];
-        for (n, row) in table.iter().enumerate().skip(1) {
-            a[n][0] += th[0] * row[i];
-            a[n][1] += th[1] * row[i];
-        }
-    }
-    for n in 1..table.len() {
-        acc[n] += a[n][0] * a[n][0] + a[n][1] * a[n][1];
-    }
-}
-
 /// Static discrete prediction kT/(κ·q_eff²) per plane (µm).
 fn static_variance(nseg: usize, n: usize, kt: f64) -> f64 {
     let b = L / nseg as f64;
@@ -111,7 +73,7 @@ fn implicit_euler_variance(nseg: usize, n: usize, kt: f64, dt: f64) -> f64 {
     let u1 = DVector::from_element(nv, 1.0 / (nv as f64).sqrt());
     let u2 = DVector::from_fn(nv, |i, _| i as f64 - nseg as f64 / 2.0).normalize();
     m += &u1 * u1.transpose() + &u2 * u2.transpose();
-    let c: Vec<f64> = dct_table(nseg, n)[n].clone();
+    let c: Vec<f64> = dct_table(nseg, n, L)[n].clone();
     let w = DVector::from_fn(nv, |j, _| {
         let left = if j >= 1 { c[j - 1] } else { 0.0 };
         let right = if j < nseg { c[j] } else { 0.0 };
@@ -133,7 +95,7 @@ fn sample_modes(
 ) -> Vec<Vec<f64>> {
     run(sim, burn);
     let nseg = sim.world.filaments[0].vertex_count as usize - 1;
-    let table = dct_table(nseg, nmax);
+    let table = dct_table(nseg, nmax, L);
     let nf = sim.world.filaments.len();
     let mut acc = vec![vec![0.0; nmax + 1]; nf];
     for _ in 0..samples {

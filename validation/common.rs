@@ -25,10 +25,5 @@ pub fn run(sim: &mut Simulation, n: usize) {
     }
 }
 
-/// Mean and standard error of the mean of independent samples.
-pub fn mean_se(x: &[f64]) -> (f64, f64) {
-    let n = x.len() as f64;
-    let m = x.iter().sum::<f64>() / n;
-    let var = x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (n - 1.0);
-    (m, (var / n).sqrt())
-}
+/// Mean and standard error of the mean of independent samples (the study's estimator).
+pub use actinet::accuracy::stats::mean_se;

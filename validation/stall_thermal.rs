@@ -12,44 +12,18 @@
 //! the r.m.s. tip force, damped by the implicit step), which is below 0.2 pN at these dt. The
 //! assertion is |⟨F⟩ − f_s| < 5% of f_s at each dt, and the two dt agree within 3% of f_s.
 
-use crate::common::sim;
-use std::f64::consts::PI;
+use actinet::accuracy::single::stall_force_with_noise as study_stall;
+use actinet::accuracy::study::Knobs;
 
-const AREA: f64 = PI * 0.5 * 0.5;
-
-/// Mean wall force over 2–8 s and its batch-means standard error (pN).
+/// Mean wall force over 2–8 s and its batch-means standard error (pN): the scene and estimator
+/// of the speed–accuracy study (`actinet::accuracy::single`), seed 3, default solver settings.
 fn stall_force_with_noise(dt: f64) -> (f64, f64) {
-    let every = (0.01 / dt).round() as usize;
-    let text = format!(
-        "[run]\nseed = 3\ndt = {dt}\nduration = 8.0\nsample_interval = {}\n\
-         [medium]\nkT = 0.0042\nviscosity = 0.1\n\
-         [piston]\nradius = 0.5\ninitial_height = 0.1\nconfine_stiffness = 1000\n\
-         [filament]\nrigidity = 0.04\nmax_length = inf\ngrowth_speed = 1\n\
-         depolymerization_speed = 0.1\ngrowth_force = 1.68\n\
-         [[filaments]]\nminus_end = [0, 0, 0]\ndirection = [0, 0, 1]\nlength = 0.095\n\
-         anchored = true\n",
-        dt * every as f64
-    );
-    let mut s = sim(&text);
-    let steps = (8.0 / dt).round() as usize;
-    let start = (2.0 / dt).round() as usize;
-    let mut samples = Vec::new();
-    for k in 0..steps {
-        let r = s.step().expect("numerics");
-        if k >= start && k % every == 0 {
-            samples.push(r.lid_stress * AREA);
-        }
-    }
-    let n = samples.len() as f64;
-    let mean = samples.iter().sum::<f64>() / n;
-    let batches = 20;
-    let size = samples.len() / batches;
-    let means: Vec<f64> = (0..batches)
-        .map(|b| samples[b * size..(b + 1) * size].iter().sum::<f64>() / size as f64)
-        .collect();
-    let bm = means.iter().sum::<f64>() / batches as f64;
-    let var = means.iter().map(|m| (m - bm) * (m - bm)).sum::<f64>() / (batches - 1) as f64;
-    (mean, (var / batches as f64).sqrt())
+    let knobs = Knobs {
+        dt,
+        ..Knobs::DEFAULT
+    };
+    let (mean, se, _) = study_stall(&knobs, 3, 2.0, 8.0).expect("numerics");
+    (mean, se)
 }
 
 #[test]

@@ -31,23 +31,38 @@ pub const FAMILIES: [&Family; 6] = [
     &network::NETWORK,
 ];
 
-/// Runs the study at `scale` (progress lines to `log`) and returns its rows and wall time (s).
-pub fn run_study(scale: Scale, log: &mut dyn FnMut(&str)) -> (Vec<Row>, f64) {
+/// Runs the study at `scale` over the families named in `only` (all when empty), progress lines
+/// to `log`; returns its rows and wall time (s). An unknown family name is an error.
+pub fn run_study(
+    scale: Scale,
+    only: &[String],
+    log: &mut dyn FnMut(&str),
+) -> Result<(Vec<Row>, f64), String> {
+    let names: Vec<&str> = FAMILIES.iter().map(|f| f.name).collect();
+    if let Some(bad) = only.iter().find(|o| !names.contains(&o.as_str())) {
+        return Err(format!(
+            "--only {bad}: no such family (allowed: {})",
+            names.join(", ")
+        ));
+    }
     let started = Instant::now();
     let mut rows = Vec::new();
     for f in FAMILIES {
+        if !only.is_empty() && !only.iter().any(|o| o == f.name) {
+            continue;
+        }
         let t = Instant::now();
         rows.extend(study::run_family(f, scale, log));
         log(&format!("{}: {:.1} s", f.name, t.elapsed().as_secs_f64()));
     }
-    (rows, started.elapsed().as_secs_f64())
+    Ok((rows, started.elapsed().as_secs_f64()))
 }
 
-/// `actinet accuracy [--quick] --out DIR`: runs the study and writes `DIR/accuracy.csv`, the
-/// plots and `DIR/ACCURACY.md`.
-pub fn command(quick: bool, out: &Path) -> Result<(), String> {
+/// `actinet accuracy [--quick] [--only F,..] --out DIR`: runs the study and writes
+/// `DIR/accuracy.csv`, the plots and `DIR/ACCURACY.md`.
+pub fn command(quick: bool, only: &[String], out: &Path) -> Result<(), String> {
     let scale = if quick { Scale::Quick } else { Scale::Full };
-    let (rows, wall) = run_study(scale, &mut |line| eprintln!("actinet: {line}"));
+    let (rows, wall) = run_study(scale, only, &mut |line| eprintln!("actinet: {line}"))?;
     report::write(out, scale, &rows, wall)?;
     eprintln!(
         "actinet: accuracy study ({}) in {wall:.0} s -> {}",

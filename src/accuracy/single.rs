@@ -29,16 +29,23 @@ pub fn stall_force() -> f64 {
     F0_GROWTH * (V0 / VDEP).ln()
 }
 
-fn filament() -> String {
+/// κ of the thermal AFM run (pN·µm²): a stiff rod, so that the clamped filament (0.1 → 0.5 µm
+/// in the run) never buckles under the load (π²κ/(4L²) = 39 pN at 0.5 µm, against 0.39 pN
+/// for actin's 0.04, which buckles beyond 0.22 µm and stops pushing: v ≈ 0.01 µm/s measured).
+const STIFF_ROD: f64 = 4.0;
+
+fn filament(rigidity: f64) -> String {
     format!(
-        "[filament]\nrigidity = 0.04\nradius = 0.005\nmax_length = inf\ngrowth_speed = {V0}\n\
+        "[filament]\nrigidity = {rigidity}\nradius = 0.005\nmax_length = inf\ngrowth_speed = {V0}\n\
          depolymerization_speed = {VDEP}\ngrowth_force = {F0_GROWTH}\n"
     )
 }
 
-/// One anchored vertical filament pushing the AFM lid held at `LOAD`, α = 1; the tip starts
-/// 20 nm deeper than its equilibrium penetration below a lid at 0.3 µm.
+/// One anchored vertical filament pushing the AFM lid held at `load`, α = 1; the tip starts
+/// 20 nm deeper than its equilibrium penetration below a lid at 0.3 µm. Thermal runs use a
+/// stiff rod ([`STIFF_ROD`]).
 fn afm_scene(kt: f64, load: f64) -> String {
+    let rigidity = if kt > 0.0 { STIFF_ROD } else { 0.04 };
     let h0 = 0.3;
     let base = h0 + load / K_C + 0.02 - 0.1;
     format!(
@@ -48,7 +55,7 @@ fn afm_scene(kt: f64, load: f64) -> String {
          [[filaments]]\nminus_end = [0, 0, {base}]\ndirection = [0, 0, 1]\nlength = 0.1\n\
          anchored = true\n",
         load / AREA,
-        filament()
+        filament(rigidity)
     )
 }
 
@@ -168,8 +175,8 @@ pub const RATCHET: Family = Family {
             Scale::Full => (4, 2.0),
         };
         format!(
-            "one clamped filament pushing the AFM lid held at {LOAD} pN (α = 1) at kT = 0.0042 \
-             pN·µm: lid velocity over {w} s after 0.1 s vs v(F0) = {:.4} µm/s; {seeds} seeds",
+            "one clamped stiff rod (κ = {STIFF_ROD} pN·µm², so it cannot buckle) pushing the AFM \
+             lid held at {LOAD} pN (α = 1) at kT = 0.0042 pN·µm: lid velocity over {w} s after 0.1 s vs v(F0) = {:.4} µm/s; {seeds} seeds",
             v_law(LOAD)
         )
     },
@@ -192,7 +199,7 @@ pub fn stall_scene() -> String {
          [piston]\nradius = 0.5\ninitial_height = 0.1\nconfine_stiffness = {K_C}\n{}\
          [[filaments]]\nminus_end = [0, 0, 0]\ndirection = [0, 0, 1]\nlength = 0.095\n\
          anchored = true\n",
-        filament()
+        filament(0.04)
     )
 }
 

@@ -42,7 +42,7 @@ fn free_scene(l: f64, n: usize, gap: f64) -> String {
 
 fn dt_grid(scale: Scale) -> Vec<f64> {
     match scale {
-        Scale::Quick => vec![1e-4, 5e-4, 2.5e-3],
+        Scale::Quick => vec![1e-4, 2.5e-4, 5e-4, 2.5e-3],
         Scale::Full => vec![1e-5, 2.5e-5, 5e-5, 1e-4, 2.5e-4, 5e-4, 1e-3, 2.5e-3, 5e-3],
     }
 }
@@ -171,8 +171,8 @@ pub fn add_mode_squares(p: &[Vector3<f64>], table: &[Vec<f64>], acc: &mut [f64])
 
 fn bend_plan(scale: Scale) -> (usize, f64) {
     match scale {
-        Scale::Quick => (8, 0.2),
-        Scale::Full => (8, 0.5),
+        Scale::Quick => (16, 0.2),
+        Scale::Full => (16, 0.5),
     }
 }
 
