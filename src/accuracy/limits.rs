@@ -1,6 +1,8 @@
-//! The limits of the method measured by the speed–accuracy study (ACCURACY.md), used by
-//! `actinet check` (engine::stability) for its warnings and printed in ACCURACY.md. One place
-//! for both, so the document and the check cannot disagree.
+//! The limits of the method and the recommended settings measured by the speed–accuracy study
+//! (ACCURACY.md), used by `actinet check` (engine::stability) for its warnings and printed in
+//! ACCURACY.md: one place for both, so the document and the check cannot disagree.
+
+use super::study::Knobs;
 
 /// The explicit growth law contracts a plus end's load error by 1 − K·dt·|v'(F)| per step,
 /// |v'(F)| = v0·e^(−F/f0)/f0: the feedback diverges once K·dt·v0/f0 passes this value (worst
@@ -12,12 +14,80 @@ pub const GROWTH_FEEDBACK_LIMIT: f64 = 2.0;
 /// (the stall approach then oscillates).
 pub const GROWTH_FEEDBACK_WARN_FRACTION: f64 = 0.5;
 
+/// Largest dt (s) for a scene with steric contacts. Measured on the small network (R = 0.1
+/// µm, 0.6 s, 3 seeds, reference dt = 2.5e-4 s): up to 1e-3 s every observable is within two
+/// standard errors of the reference; at 2e-3 s the velocity at 64 Pa is 0.63 ± 0.25 v0 low
+/// and at 5e-3 s 0.71 ± 0.14 v0 low and the density at 1273 Pa 41 ± 13% low.
+pub const MAX_STERIC_DT: f64 = 1e-3;
+
+/// Fewest `solver.contact_iterations` for a scene with steric contacts: with fewer, contact
+/// sets are still changing after the last solve in most steps of a dense network
+/// (validation/network.rs: 87% of steps at 4, < 0.5% at 16), and the contacts missed let
+/// filaments pass through each other.
+pub const MIN_STERIC_CONTACT_ITERATIONS: u32 = 8;
+
+/// Loosest `solver.tolerance` the study tested on the network without a measurable effect.
+pub const MAX_NETWORK_TOLERANCE: f64 = 1e-2;
+
+/// Settings for quick exploration: the network observables are within the study's noise of
+/// the reference, thermal bending variances are ~30% low for 1 µm filaments (mode 2), the
+/// AFM lid reads K·v·dt = 1 pN·(v/1 µm/s) above its target.
+pub const QUICK: Knobs = Knobs {
+    dt: 1e-3,
+    segmentation: 0.05,
+    tolerance: 1e-4,
+    contact_iterations: 8,
+};
+
+/// Settings for publication figures of network observables: half the default dt (the
+/// network reference of the study), default segmentation and solver. Studies of thermal
+/// bending fluctuations need dt ≤ 1e-4 s (mode-2 variance of a 1 µm filament 3.5% low; the
+/// loss is λ·dt/2 for a mode relaxing at rate λ).
+pub const PUBLICATION: Knobs = Knobs {
+    dt: 2.5e-4,
+    segmentation: 0.03,
+    tolerance: 1e-6,
+    contact_iterations: 16,
+};
+
+fn knobs_line(k: &Knobs) -> String {
+    format!(
+        "`run.dt = {:e}`, `filament.segmentation = {}`, `solver.tolerance = {:e}`, \
+         `solver.contact_iterations = {}`",
+        k.dt, k.segmentation, k.tolerance, k.contact_iterations
+    )
+}
+
 /// The recommended settings section of ACCURACY.md.
 pub fn recommendations_markdown() -> String {
-    String::from("(to be measured)\n")
+    format!(
+        "* **Quick exploration**: {}. Network observables stay within the study's noise of the \
+         converged reference; thermal bending variances are about 30% low for 1 µm filaments \
+         (mode 2, first order in dt); the AFM reads the lid force K·v·dt (1 pN at 1 µm/s) above \
+         its target while the tips feel the target exactly.\n\
+         * **Publication figures** (network velocity and density): {}. For thermal bending \
+         fluctuations use dt ≤ 1e-4 s (mode-2 variance of a 1 µm filament 3.5% low, measured), \
+         and dt ≤ 1e-5 s where the stall force must include the resolved tip fluctuations (the \
+         thermal stall force rises from f_s + 0.2% at dt = 5e-4 s to f_s + 1.5–2% at dt ≤ 5e-5 s).\n",
+        knobs_line(&QUICK),
+        knobs_line(&PUBLICATION)
+    )
 }
 
 /// The limits section of ACCURACY.md.
 pub fn limits_markdown() -> String {
-    String::from("(to be measured)\n")
+    format!(
+        "* **Growth–force feedback** (hard): K·dt·v0/f0 < {GROWTH_FEEDBACK_LIMIT} for every stiff \
+         obstacle K a plus end can press (walls, steric contacts); `check` warns from \
+         {GROWTH_FEEDBACK_WARN_FRACTION} of it. Measured: the AFM ratchet at 0.25 pN is exact at \
+         K·dt·|v'(F)| = 1.28 and 47% off at 2.57. With f0 = ∞ (the paper's reference) there is \
+         no feedback.\n\
+         * **Steric networks**: dt ≤ {MAX_STERIC_DT:e} s (beyond it the network's velocity and \
+         density leave the reference by several standard errors), \
+         `solver.contact_iterations` ≥ {MIN_STERIC_CONTACT_ITERATIONS}, `solver.tolerance` ≤ \
+         {MAX_NETWORK_TOLERANCE:e} (the loosest tested).\n\
+         * Free and clamped filaments, walls and the AFM are stable at every dt tested (to \
+         5e-3 s) and every segmentation down to 0.01 µm: the implicit step damps what it cannot \
+         resolve (bending variance kept: 1/(1 + λ·dt/2) per mode) instead of diverging.\n"
+    )
 }

@@ -5,6 +5,8 @@
 use super::stats::mean_se;
 use super::study::{Cost, Family, Knobs, Sample, Scale, Setting, TimedSim, Value};
 
+/// Free growth speed v0 (µm/s): the scale of the velocity errors.
+const V0: f64 = 1.0;
 /// σ0 = 50 pN/S_ref (Pa), the seed paper's lowest stress.
 pub const LOW_STRESS: f64 = 63.66;
 /// σ0 = 1000 pN/S_ref (Pa), the seed paper's highest growing stress.
@@ -55,13 +57,16 @@ fn measure(k: &Knobs, scale: Scale) -> Result<Sample, String> {
             rho.push(density / half as f64);
             cost += t.cost();
         }
-        for (name, x) in names.into_iter().zip([v, rho]) {
+        // velocities relative to the free growth speed v0 (a stalled network's velocity
+        // vanishes), densities relative to the reference density
+        for ((name, x), scale) in names.into_iter().zip([v, rho]).zip([Some(V0), None]) {
             let (mean, stderr) = mean_se(&x);
             values.push(Value {
                 observable: name,
                 mean,
                 stderr,
                 expected: None,
+                scale,
             });
         }
     }
@@ -93,8 +98,8 @@ pub const NETWORK: Family = Family {
         let k = reference(scale);
         format!(
             "branched network in a piston of R = {r} µm at {LOW_STRESS} and {HIGH_STRESS} Pa, \
-             {d} s, {seeds} seeds per stress: lid velocity and density over the second half vs \
-             the converged reference (dt = {:e} s, ds = {} µm, tolerance {:e}, {} contact \
+             {d} s, {seeds} seeds per stress: lid velocity (error relative to v0 = 1 µm/s) and \
+             density (relative) over the second half vs the converged reference (dt = {:e} s, ds = {} µm, tolerance {:e}, {} contact \
              iterations); one knob varied at a time from the reference",
             k.dt, k.segmentation, k.tolerance, k.contact_iterations
         )
@@ -109,7 +114,7 @@ pub const NETWORK: Family = Family {
         (Setting::Dt, Scale::Quick) => vec![1e-3, 2e-3],
         (Setting::Dt, Scale::Full) => vec![5e-4, 1e-3, 2e-3, 5e-3],
         (Setting::Segmentation, Scale::Quick) => vec![0.1],
-        (Setting::Segmentation, Scale::Full) => vec![0.03, 0.05, 0.1],
+        (Setting::Segmentation, Scale::Full) => vec![0.03, 0.1],
         (Setting::Tolerance, Scale::Quick) => vec![1e-2],
         (Setting::Tolerance, Scale::Full) => vec![1e-4, 1e-2],
         (Setting::ContactIterations, Scale::Quick) => vec![1.0],

@@ -79,6 +79,7 @@ fn plot(rows: &[Row], setting: Setting, against_cost: bool) -> Option<LogLogPlot
             let points: Vec<(f64, f64, f64)> = rows
                 .iter()
                 .filter(|r| r.setting == setting && r.observable == o && r.ok())
+                .filter(|r| r.error.abs() >= FIT_MIN_ERROR)
                 .map(|r| {
                     let x = if against_cost {
                         r.cost.wall_per_sim_s()
@@ -111,7 +112,7 @@ fn plot(rows: &[Row], setting: Setting, against_cost: bool) -> Option<LogLogPlot
     Some(LogLogPlot {
         title,
         x_label,
-        y_label: "|relative error| (bars: 1 standard error)".into(),
+        y_label: "|relative error| (bars: 1 SE; < 1e-9 omitted)".into(),
         series,
     })
 }
@@ -151,6 +152,9 @@ fn fmt_err(r: &Row) -> String {
     if !r.ok() {
         return "—".into();
     }
+    if r.stderr == 0.0 {
+        return format!("{:+.2e} (deterministic)", r.error);
+    }
     format!("{:+.2e} ± {:.1e}", r.error, r.stderr)
 }
 
@@ -168,7 +172,8 @@ pub fn markdown(scale: Scale, rows: &[Row], wall_s: f64, plots: &[(Setting, Stri
          run's. Errors are relative, (measured − reference)/|reference|, with one standard \
          error from seeded replicates (or batch means); a row is *noise-dominated* when \
          |error| < 2·SE. Cost is the stepping wall time of the runs behind the row, per \
-         simulated second and per vertex-step.\n"
+         simulated second and per vertex-step; it is wall-clock time on the machine that ran the \
+         study, including any other load on it.\n"
     );
     o += "## Observables and references\n\n";
     for f in FAMILIES {
@@ -190,6 +195,10 @@ pub fn markdown(scale: Scale, rows: &[Row], wall_s: f64, plots: &[(Setting, Stri
             used.join(", ")
         );
     }
+    o += "\nA negative order means the error grows as dt falls: the implicit step damps thermal \
+          fluctuations at large dt, and resolving them at small dt reveals a physical bias of the \
+          model against the deterministic closed form (the thermal stall and ratchet), not a \
+          discretisation error.\n";
     let seg = orders(rows, Setting::Segmentation);
     if !seg.is_empty() {
         o += "\nOrder in the segmentation, same rule:\n\n| observable | order | ds used (µm) |\n|---|---|---|\n";

@@ -97,12 +97,14 @@ fn measure_lid(k: &Knobs, _: Scale) -> Result<Sample, String> {
             mean: force / 200.0,
             stderr: 0.0,
             expected: Some(load),
+            scale: None,
         });
         values.push(Value {
             observable: names[1],
             mean: v,
             stderr: 0.0,
             expected: Some(v_law(load)),
+            scale: None,
         });
         cost += t.cost();
     }
@@ -161,6 +163,7 @@ fn measure_ratchet(k: &Knobs, scale: Scale) -> Result<Sample, String> {
             mean,
             stderr,
             expected: Some(v_law(LOAD)),
+            scale: None,
         }],
         cost,
     })
@@ -243,6 +246,7 @@ fn measure_stall(k: &Knobs, scale: Scale) -> Result<Sample, String> {
             mean,
             stderr,
             expected: Some(stall_force()),
+            scale: None,
         }],
         cost: t.cost(),
     })

@@ -213,6 +213,9 @@ pub struct Value {
     pub stderr: f64,
     /// Closed form; `None` when the reference is the converged run.
     pub expected: Option<f64>,
+    /// What the error is relative to; `None`: |expected| (an observable that can vanish, such
+    /// as a stalled network's velocity, names its natural scale instead).
+    pub scale: Option<f64>,
 }
 
 /// What one family measured at one setting.
@@ -257,7 +260,7 @@ pub struct Row {
     pub measured: f64,
     /// Closed form or converged reference.
     pub expected: f64,
-    /// Relative error (measured − expected)/|expected|.
+    /// Relative error (measured − expected)/|expected| (or over the observable's scale).
     pub error: f64,
     /// Standard error of `error`.
     pub stderr: f64,
@@ -368,7 +371,7 @@ fn rows_of(
                 }
                 (None, None) => (f64::NAN, 0.0),
             };
-            let scale = expected.abs();
+            let scale = v.scale.unwrap_or(expected.abs());
             let same_run = reference.is_some_and(|r| r.values.contains(v));
             let stderr = if same_run {
                 0.0

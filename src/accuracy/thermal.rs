@@ -100,6 +100,7 @@ fn measure_drag(k: &Knobs, scale: Scale) -> Result<Sample, String> {
             mean,
             stderr,
             expected: Some(KT / drag::filament_drag(DRAG_L, R, ETA)),
+            scale: None,
         }],
         cost,
     })
@@ -202,6 +203,7 @@ fn measure_bending(k: &Knobs, scale: Scale) -> Result<Sample, String> {
             mean,
             stderr,
             expected: Some(KT / (KAPPA * q * q)),
+            scale: None,
         }],
         cost: t.cost(),
     })
@@ -234,7 +236,7 @@ fn bend_base(scale: Scale) -> Knobs {
     Knobs {
         dt: match scale {
             Scale::Quick => 1e-4,
-            Scale::Full => 1e-5,
+            Scale::Full => 2.5e-5,
         },
         ..Knobs::DEFAULT
     }
