@@ -32,7 +32,7 @@ pub fn fit_points(rows: &[Row], setting: Setting, observable: &str) -> Vec<(f64,
         .filter(|r| r.setting == setting && r.observable == observable && r.ok())
         .filter(|r| {
             let e = r.error.abs();
-            !r.noise_dominated() && e >= FIT_MIN_ERROR && e < FIT_MAX_ERROR
+            !r.noise_dominated() && (FIT_MIN_ERROR..FIT_MAX_ERROR).contains(&e)
         })
         .map(|r| (r.value, r.error))
         .collect()
