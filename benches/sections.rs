@@ -12,13 +12,7 @@ use actinet::scene::Scene;
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::time::{Duration, Instant};
 
-const BARE: &str = "[run]\ndt = 5e-4\n[medium]\nkT = 0.0042\n\
-    [piston]\nradius = 0.5\ninitial_height = 1.0\n\
-    [filament]\nmax_length = inf\ngrowth_speed = 1\n\
-    [[filaments]]\nminus_end = [0, 0, 0.1]\ndirection = [0.3, 0, 1]\nlength = 0.3\n";
-
-const SECTIONS: &str = "[steric]\nstiffness = 5000\n[nucleators]\nsurface_rate = 0\n\
-    [lid]\nstress = 0\n";
+use actinet::accuracy::sections::{INERT_SECTIONS as SECTIONS, SINGLE_FILAMENT as BARE};
 
 /// Steps replayed from a saved state, so every timed step is one of the same 100.
 struct Replay {

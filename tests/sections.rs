@@ -5,13 +5,7 @@
 use actinet::engine::Simulation;
 use actinet::scene::Scene;
 
-const BARE: &str = "[run]\ndt = 5e-4\n[medium]\nkT = 0.0042\n\
-    [piston]\nradius = 0.5\ninitial_height = 1.0\n\
-    [filament]\nmax_length = inf\ngrowth_speed = 1\n\
-    [[filaments]]\nminus_end = [0, 0, 0.1]\ndirection = [0.3, 0, 1]\nlength = 0.3\n";
-
-const SECTIONS: &str = "[steric]\nstiffness = 5000\n[nucleators]\nsurface_rate = 0\n\
-    [lid]\nstress = 0\n";
+use actinet::accuracy::sections::{INERT_SECTIONS as SECTIONS, SINGLE_FILAMENT as BARE};
 
 fn counters_after(text: &str, steps: u64) -> actinet::engine::simulation::Counters {
     let (scene, _) = Scene::from_toml_str(text, "sections test").expect("valid scene");

@@ -11,6 +11,7 @@
 //! independence. Each step is one independent lag increment.
 
 use crate::common::{mean_se, sim};
+use actinet::accuracy::thermal::centres;
 use actinet::engine::Simulation;
 use nalgebra::Vector3;
 use std::f64::consts::PI;
@@ -43,17 +44,6 @@ fn free(l: f64, n: usize, dt: f64, seed: u64) -> Simulation {
         );
     }
     sim(&s)
-}
-
-fn centres(sim: &Simulation) -> Vec<Vector3<f64>> {
-    sim.world
-        .filaments
-        .iter()
-        .map(|f| {
-            let p = &sim.world.positions[f.range()];
-            p.iter().sum::<Vector3<f64>>() / p.len() as f64
-        })
-        .collect()
 }
 
 /// Pooled D = Σ(Δx_c²)/(2·dt·M) over all filaments, steps and components c.

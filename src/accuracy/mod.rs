@@ -11,6 +11,7 @@
 pub mod limits;
 pub mod network;
 pub mod report;
+pub mod sections;
 pub mod single;
 pub mod stats;
 pub mod study;

@@ -66,10 +66,13 @@ fn dt_grid(scale: Scale) -> Vec<f64> {
     }
 }
 
-fn contact_grid(scale: Scale) -> Vec<f64> {
-    match scale {
-        Scale::Quick => vec![1.0, 16.0],
-        Scale::Full => vec![1.0, 2.0, 4.0, 16.0],
+/// The grid of the families that touch a wall: dt and the contact iterations.
+fn dt_and_contacts(s: Setting, scale: Scale) -> Vec<f64> {
+    match (s, scale) {
+        (Setting::Dt, _) => dt_grid(scale),
+        (Setting::ContactIterations, Scale::Quick) => vec![1.0, 16.0],
+        (Setting::ContactIterations, Scale::Full) => vec![1.0, 2.0, 4.0, 16.0],
+        _ => vec![],
     }
 }
 
@@ -184,11 +187,7 @@ pub const RATCHET: Family = Family {
         )
     },
     observables: &["ratchet_velocity"],
-    grid: |s, scale| match s {
-        Setting::Dt => dt_grid(scale),
-        Setting::ContactIterations => contact_grid(scale),
-        _ => vec![],
-    },
+    grid: dt_and_contacts,
     base: |_| Knobs::DEFAULT,
     reference: None,
     measure: measure_ratchet,
@@ -265,11 +264,7 @@ pub const STALL: Family = Family {
         )
     },
     observables: &["stall_force_thermal"],
-    grid: |s, scale| match s {
-        Setting::Dt => dt_grid(scale),
-        Setting::ContactIterations => contact_grid(scale),
-        _ => vec![],
-    },
+    grid: dt_and_contacts,
     base: |_| Knobs::DEFAULT,
     reference: None,
     measure: measure_stall,

@@ -54,7 +54,8 @@ fn ds_grid(scale: Scale) -> Vec<f64> {
     }
 }
 
-fn centres(sim: &Simulation) -> Vec<Vector3<f64>> {
+/// Centre of mass of every filament (µm), in filament order.
+pub fn centres(sim: &Simulation) -> Vec<Vector3<f64>> {
     sim.world
         .filaments
         .iter()
