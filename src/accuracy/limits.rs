@@ -2,7 +2,7 @@
 //! (ACCURACY.md), used by `actinet check` (engine::stability) for its warnings and printed in
 //! ACCURACY.md: one place for both, so the document and the check cannot disagree.
 
-use super::study::Knobs;
+use super::study::{Knobs, Row, Setting};
 
 /// The explicit growth law contracts a plus end's load error by 1 − K·dt·|v'(F)| per step,
 /// |v'(F)| = v0·e^(−F/f0)/f0: the feedback diverges once K·dt·v0/f0 passes this value (worst
@@ -16,21 +16,23 @@ pub const GROWTH_FEEDBACK_WARN_FRACTION: f64 = 0.5;
 
 /// Largest dt (s) for a scene with steric contacts. Measured on the small network (R = 0.1
 /// µm, 0.6 s, 3 seeds, reference dt = 2.5e-4 s): up to 1e-3 s every observable is within two
-/// standard errors of the reference; at 2e-3 s the velocity at 64 Pa is 0.63 ± 0.25 v0 low
-/// and at 5e-3 s 0.71 ± 0.14 v0 low and the density at 1273 Pa 41 ± 13% low.
+/// standard errors of the reference (velocity at 64 Pa −0.14 ± 0.11 v0 at 1e-3 s); at 2e-3 s
+/// the velocity at 64 Pa is 0.47 ± 0.19 v0 low, at 5e-3 s 0.53 ± 0.10 v0 low and the density
+/// at 1273 Pa 41 ± 13% low.
 pub const MAX_STERIC_DT: f64 = 1e-3;
 
 /// Fewest `solver.contact_iterations` for a scene with steric contacts: with fewer, contact
 /// sets are still changing after the last solve in most steps of a dense network
 /// (validation/network.rs: 87% of steps at 4, < 0.5% at 16), and the contacts missed let
-/// filaments pass through each other.
+/// filaments pass through each other. Not from the study's observables: on its small network
+/// 1 and 4 iterations are within noise of 16.
 pub const MIN_STERIC_CONTACT_ITERATIONS: u32 = 8;
 
 /// Loosest `solver.tolerance` the study tested on the network without a measurable effect.
 pub const MAX_NETWORK_TOLERANCE: f64 = 1e-2;
 
 /// Settings for quick exploration: the network observables are within the study's noise of
-/// the reference, thermal bending variances are ~30% low for 1 µm filaments (mode 2), the
+/// the reference, thermal bending variances are 30% low for 1 µm filaments (mode 2), the
 /// AFM lid reads K·v·dt = 1 pN·(v/1 µm/s) above its target.
 pub const QUICK: Knobs = Knobs {
     dt: 1e-3,
@@ -41,8 +43,8 @@ pub const QUICK: Knobs = Knobs {
 
 /// Settings for publication figures of network observables: half the default dt (the
 /// network reference of the study), default segmentation and solver. Studies of thermal
-/// bending fluctuations need dt ≤ 1e-4 s (mode-2 variance of a 1 µm filament 3.5% low; the
-/// loss is λ·dt/2 for a mode relaxing at rate λ).
+/// bending fluctuations need dt ≤ 1e-4 s (mode-2 variance of a 1 µm filament 2.9 ± 1.4% low;
+/// the loss is λ·dt/2 for a mode relaxing at rate λ, 3.6% predicted).
 pub const PUBLICATION: Knobs = Knobs {
     dt: 2.5e-4,
     segmentation: 0.03,
@@ -58,19 +60,44 @@ fn knobs_line(k: &Knobs) -> String {
     )
 }
 
-/// The recommended settings section of ACCURACY.md.
-pub fn recommendations_markdown() -> String {
+/// "error ± SE" (in %) of `observable` at `setting` = `value` in this study's rows, or "not
+/// measured" when the run did not cover it.
+fn measured(rows: &[Row], observable: &str, setting: Setting, value: f64) -> String {
+    rows.iter()
+        .find(|r| r.observable == observable && r.setting == setting && r.value == value && r.ok())
+        .map_or("not measured in this run".into(), |r| {
+            format!("{:+.1} ± {:.1}%", 100.0 * r.error, 100.0 * r.stderr)
+        })
+}
+
+/// The recommended settings section of ACCURACY.md, quoting this study's measurements.
+pub fn recommendations_markdown(rows: &[Row]) -> String {
+    let m = |o: &str, dt: f64| measured(rows, o, Setting::Dt, dt);
+    let finest = rows
+        .iter()
+        .filter(|r| r.observable == "stall_force_thermal" && r.setting == Setting::Dt)
+        .map(|r| r.value)
+        .fold(f64::INFINITY, f64::min);
     format!(
         "* **Quick exploration**: {}. Network observables stay within the study's noise of the \
-         converged reference; thermal bending variances are about 30% low for 1 µm filaments \
-         (mode 2, first order in dt); the AFM reads the lid force K·v·dt (1 pN at 1 µm/s) above \
-         its target while the tips feel the target exactly.\n\
+         converged reference (velocity at 64 Pa at this dt, relative to v0: {}); thermal bending variances \
+         are low by λ·dt/2 per mode (mode 2 of a 1 µm filament: {}); the AFM reads the lid force \
+         K·v·dt (1 pN at 1 µm/s) above its target while the tips feel the target exactly \
+         (lid force at 2 pN: {}).\n\
          * **Publication figures** (network velocity and density): {}. For thermal bending \
-         fluctuations use dt ≤ 1e-4 s (mode-2 variance of a 1 µm filament 3.5% low, measured), \
-         and dt ≤ 1e-5 s where the stall force must include the resolved tip fluctuations (the \
-         thermal stall force rises from f_s + 0.2% at dt = 5e-4 s to f_s + 1.5–2% at dt ≤ 5e-5 s).\n",
+         fluctuations use dt ≤ 1e-4 s (mode 2 of a 1 µm filament: {} at 1e-4 s). The thermal \
+         stall force against a stiff wall is {} of f_s at the default 5e-4 s and {} at \
+         dt = {finest:e} s: resolving the tip's fast fluctuations (relaxation time ~7 µs) adds \
+         a bias of the ratchet law averaged over them, so the closed form is reached at large \
+         dt, not as dt → 0.\n",
         knobs_line(&QUICK),
-        knobs_line(&PUBLICATION)
+        m("network_velocity_64Pa", QUICK.dt),
+        m("bending_mode2_variance", QUICK.dt),
+        m("lid_force", QUICK.dt),
+        knobs_line(&PUBLICATION),
+        m("bending_mode2_variance", 1e-4),
+        m("stall_force_thermal", 5e-4),
+        m("stall_force_thermal", finest),
     )
 }
 
@@ -84,8 +111,10 @@ pub fn limits_markdown() -> String {
          no feedback.\n\
          * **Steric networks**: dt ≤ {MAX_STERIC_DT:e} s (beyond it the network's velocity and \
          density leave the reference by several standard errors), \
-         `solver.contact_iterations` ≥ {MIN_STERIC_CONTACT_ITERATIONS}, `solver.tolerance` ≤ \
-         {MAX_NETWORK_TOLERANCE:e} (the loosest tested).\n\
+         `solver.contact_iterations` ≥ {MIN_STERIC_CONTACT_ITERATIONS} (from the dense network \
+         of validation/network.rs: 87% of steps unsettled at 4 iterations, and filaments pass \
+         through; the study's small network does not resolve it), `solver.tolerance` ≤ \
+         {MAX_NETWORK_TOLERANCE:e} (the loosest tested; no effect above noise).\n\
          * Free and clamped filaments, walls and the AFM are stable at every dt tested (to \
          5e-3 s) and every segmentation down to 0.01 µm: the implicit step damps what it cannot \
          resolve (bending variance kept: 1/(1 + λ·dt/2) per mode) instead of diverging.\n"

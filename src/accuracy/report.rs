@@ -214,7 +214,7 @@ pub fn markdown(scale: Scale, rows: &[Row], wall_s: f64, plots: &[(Setting, Stri
         }
     }
     o += "\n## Recommended settings\n\n";
-    o += &limits::recommendations_markdown();
+    o += &limits::recommendations_markdown(rows);
     o += "\n## Limits of the method (used by `actinet check`)\n\n";
     o += &limits::limits_markdown();
     o += "\n## Plots\n\n";
