@@ -66,7 +66,11 @@ fn measured(rows: &[Row], observable: &str, setting: Setting, value: f64) -> Str
     rows.iter()
         .find(|r| r.observable == observable && r.setting == setting && r.value == value && r.ok())
         .map_or("not measured in this run".into(), |r| {
-            format!("{:+.1} ± {:.1}%", 100.0 * r.error, 100.0 * r.stderr)
+            if r.stderr == 0.0 {
+                format!("{:+.1}%, deterministic", 100.0 * r.error)
+            } else {
+                format!("{:+.1} ± {:.1}%", 100.0 * r.error, 100.0 * r.stderr)
+            }
         })
 }
 
@@ -115,8 +119,9 @@ pub fn limits_markdown() -> String {
          of validation/network.rs: 87% of steps unsettled at 4 iterations, and filaments pass \
          through; the study's small network does not resolve it), `solver.tolerance` ≤ \
          {MAX_NETWORK_TOLERANCE:e} (the loosest tested; no effect above noise).\n\
-         * Free and clamped filaments, walls and the AFM are stable at every dt tested (to \
-         5e-3 s) and every segmentation down to 0.01 µm: the implicit step damps what it cannot \
-         resolve (bending variance kept: 1/(1 + λ·dt/2) per mode) instead of diverging.\n"
+         * Apart from the growth–force feedback, free and clamped filaments, walls and the AFM \
+         ran at every dt tested (to 5e-3 s) and every segmentation down to 0.01 µm: the implicit \
+         step damps what it cannot resolve (bending variance kept: 1/(1 + λ·dt/2) per mode) \
+         instead of diverging.\n"
     )
 }
