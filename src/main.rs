@@ -66,6 +66,18 @@ enum Command {
     Plot(actinet::plot::cli::PlotArgs),
     /// Export a run's positions.csv (--vtk: VTK PolyData per sample + .pvd time index).
     Export(actinet::export::cli::ExportArgs),
+    /// Measure the speed–accuracy trade of dt, segmentation and solver settings (ACCURACY.md).
+    Accuracy {
+        /// Short runs and few settings (about a minute), for a smoke test.
+        #[arg(long)]
+        quick: bool,
+        /// Output folder for accuracy.csv, the plots and ACCURACY.md.
+        #[arg(long, default_value = "accuracy")]
+        out: PathBuf,
+        /// Run only these observable families (lid, ratchet, stall, drag, bending, network).
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -86,6 +98,7 @@ fn execute(cmd: Command) -> Result<(), String> {
         Command::Analyze(a) => actinet::analysis::cli::analyze_command(a),
         Command::Plot(a) => actinet::plot::cli::plot_command(a),
         Command::Export(a) => actinet::export::cli::export_command(a),
+        Command::Accuracy { quick, out, only } => actinet::accuracy::command(quick, &only, &out),
         Command::Check { scene, set } => {
             let (s, warnings) = Scene::load(&scene, &set).map_err(|e| e.to_string())?;
             print!("{}", s.to_resolved_toml());
