@@ -36,6 +36,10 @@ pub const AXIAL_PENALTY_RATIO: f64 = 1e4;
 /// step differs from the true distance by more than this fraction of 2r.
 pub const CONTACT_TOLERANCE: f64 = 0.01;
 
+/// Relative residual of the solves that only search the contact set within a step (their
+/// contacts change afterwards); the solve that stands meets `solver.tolerance`.
+pub const INEXACT_TOLERANCE: f64 = 1e-3;
+
 /// Most re-linearisations of one active contact in one step.
 pub const MAX_RELINEARIZATIONS: u8 = 3;
 
@@ -332,8 +336,11 @@ impl Mechanics {
             None => self.mask.resize(nv, 0),
         }
         let iterations = c.contact_iterations.max(1);
+        // solves that only search the contact set stop early; the one that stands does not
+        let mut precise = c.cg.tolerance >= INEXACT_TOLERANCE;
         for solve in 0..iterations {
             out.solves = solve + 1;
+            let last = solve + 1 == iterations;
             self.index_couplings(couplings);
             if let Some(bad) = self.assemble_and_factor(positions, couplings, c, pool) {
                 out.not_positive_definite = Some(bad);
@@ -348,7 +355,11 @@ impl Mechanics {
                 self.block_solve_in_place(pool);
             }
             if self.loose > 0 {
-                let info = self.conjugate_gradient(couplings, c, pool);
+                let mut params = c.cg;
+                if !precise && !last {
+                    params.tolerance = INEXACT_TOLERANCE;
+                }
+                let info = self.conjugate_gradient(couplings, params, pool);
                 out.cg_iterations += info.iterations;
                 out.cg_residual = info.relative_residual;
                 if !info.converged {
@@ -365,7 +376,6 @@ impl Mechanics {
             // (semi-smooth Newton) while their linear model misses the true distance by more
             // than CONTACT_TOLERANCE; contacts join but never leave within a step
             let mut changed = false;
-            let last = solve + 1 == iterations;
             if let Some(w) = &c.walls {
                 self.new_mask.clear();
                 self.new_mask.extend(positions.iter().map(|p| w.mask(p)));
@@ -403,9 +413,16 @@ impl Mechanics {
                 }
             }
             if !changed {
-                break;
+                // an inexact solve with no change is finished to the tolerance from where it
+                // stopped (contacts unchanged)
+                if precise || last || self.loose == 0 {
+                    break;
+                }
+                precise = true;
+                continue;
             }
-            if solve + 1 == iterations {
+            precise = c.cg.tolerance >= INEXACT_TOLERANCE;
+            if last {
                 out.contacts_unsettled = true;
             }
         }
@@ -562,7 +579,7 @@ impl Mechanics {
     fn conjugate_gradient(
         &mut self,
         couplings: &[Coupling],
-        c: &StepConstants,
+        params: CgParams,
         pool: Option<&rayon::ThreadPool>,
     ) -> cg::CgInfo {
         let blocks = &self.blocks;
@@ -575,7 +592,7 @@ impl Mechanics {
             forest_solve(blocks, order, z, pool);
         };
         cg::solve(
-            c.cg,
+            params,
             &self.rhs,
             &mut self.dx,
             &mut self.cg,
