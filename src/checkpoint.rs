@@ -50,6 +50,9 @@ pub struct RunState {
     pub timeseries_bytes: u64,
     /// Length of `positions.csv` at the checkpoint (bytes), when the scene writes it.
     pub positions_bytes: Option<u64>,
+    /// Length of `layers.csv` at the checkpoint (bytes), when the scene writes it.
+    #[serde(default)]
+    pub layers_bytes: Option<u64>,
     /// Wall time of the simulation loop so far, over all processes (s).
     pub wall_time_s: f64,
     /// Warnings about the scene (kept in `summary.json`).
@@ -279,6 +282,7 @@ mod tests {
             last: sim.last_report(),
             timeseries_bytes: 10,
             positions_bytes: None,
+            layers_bytes: None,
             wall_time_s: 0.5,
             warnings,
             checkpoint_steps: 7,

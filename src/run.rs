@@ -108,10 +108,7 @@ pub fn run(
     let scene_toml = scene.to_resolved_toml();
     write_atomic(&dir.join("scene.toml"), scene_toml.as_bytes())?;
     let want_positions = scene.output.positions;
-    let layers = scene.output.layers.then(|| {
-        let r = scene.piston.as_ref().map_or(0.0, |p| p.radius);
-        (std::f64::consts::PI * r * r, scene.output.slice_height)
-    });
+    let layers = layer_geometry(&scene);
     let sim = Simulation::new(scene);
     let out = Outputs {
         series: TimeseriesWriter::create(dir)?,
@@ -144,6 +141,7 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Summary, RunError> {
         last,
         timeseries_bytes,
         positions_bytes,
+        layers_bytes,
         wall_time_s,
         warnings,
         checkpoint_steps,
@@ -156,10 +154,11 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Summary, RunError> {
             "the checkpoint and the scene disagree about output.positions",
         ));
     }
-    if scene.output.layers {
+    let layers = layer_geometry(&scene);
+    if layers.is_some() != layers_bytes.is_some() {
         return Err(checkpoint::refused(
             dir,
-            "runs with output.layers = true cannot be resumed yet (layers.csv is not checkpointed)",
+            "the checkpoint and the scene disagree about output.layers",
         ));
     }
     let sim = Simulation::from_state(scene, world, counters, last);
@@ -169,7 +168,10 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Summary, RunError> {
             Some(len) => Some(PositionsWriter::reopen(dir, len)?),
             None => None,
         },
-        layers: None,
+        layers: match (layers, layers_bytes) {
+            (Some((area, dz)), Some(len)) => Some(LayersWriter::reopen(dir, len, area, dz)?),
+            _ => None,
+        },
     };
     let state = Progress {
         scene_toml,
@@ -178,6 +180,14 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Summary, RunError> {
         wall_before: wall_time_s,
     };
     drive(sim, out, state, dir, progress, false)
+}
+
+/// Piston area S (µm²) and slice height δz (µm) of `layers.csv`, when the scene writes it.
+fn layer_geometry(scene: &Scene) -> Option<(f64, f64)> {
+    scene.output.layers.then(|| {
+        let r = scene.piston.as_ref().map_or(0.0, |p| p.radius);
+        (std::f64::consts::PI * r * r, scene.output.slice_height)
+    })
 }
 
 /// What the run loop carries besides the simulation and the files.
@@ -201,12 +211,17 @@ impl Progress {
             Some(p) => Some(p.durable_len()?),
             None => None,
         };
+        let layers_bytes = match out.layers.as_mut() {
+            Some(l) => Some(l.durable_len()?),
+            None => None,
+        };
         let state = RunState {
             world: sim.world.clone(),
             counters: sim.counters(),
             last: sim.last_report(),
             timeseries_bytes: out.series.durable_len()?,
             positions_bytes,
+            layers_bytes,
             wall_time_s: self.wall_before + wall,
             warnings: self.warnings.clone(),
             checkpoint_steps: self.checkpoint_steps.unwrap_or(0),

@@ -1,5 +1,5 @@
 //! Checkpoints through the built binary: a branched network under a lid (nucleators, steric
-//! contacts, positions.csv) killed with SIGKILL at seeded-random instants and resumed — also
+//! contacts, positions.csv, layers.csv) killed with SIGKILL at seeded-random instants and resumed — also
 //! killed again while resuming — ends with outputs byte-identical to a run never interrupted;
 //! damaged, foreign and other-scene checkpoints and finished runs are refused with a clear
 //! error; a read-only folder and a full disk are errors.
@@ -52,6 +52,7 @@ fn run_args(out: &Path, seed: u64) -> Vec<String> {
         "run.duration=0.3".to_string(),
         format!("run.seed={seed}"),
         "output.positions=true".to_string(),
+        "output.layers=true".to_string(),
     ] {
         a.push("--set".into());
         a.push(s);
@@ -106,6 +107,7 @@ fn outputs(dir: &Path) -> Vec<(String, String)> {
         ("scene.toml".into(), read("scene.toml")),
         ("timeseries.csv".into(), read("timeseries.csv")),
         ("positions.csv".into(), read("positions.csv")),
+        ("layers.csv".into(), read("layers.csv")),
         ("summary.json".into(), summary),
     ]
 }
@@ -298,7 +300,7 @@ fn write_errors_stop_the_run_with_the_file_named() {
     );
 
     // a full disk: the output files are /dev/full, which refuses every write (ENOSPC)
-    for name in ["timeseries.csv", "positions.csv"] {
+    for name in ["timeseries.csv", "positions.csv", "layers.csv"] {
         let dir = tmp.join(&format!("full-{name}"));
         std::fs::create_dir_all(&dir).unwrap();
         std::os::unix::fs::symlink("/dev/full", dir.join(name)).unwrap();

@@ -9,11 +9,11 @@
 //! length, exactly. The birth time is the filament's (its creation time): a segment has no
 //! creation time of its own, since growth resamples the chain at equal spacing.
 
+use super::timeseries::Appender;
 use crate::error::RunError;
 use crate::model::World;
-use std::fs::File;
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::io::Write;
+use std::path::Path;
 
 /// Segments whose ends differ in height by at most this (µm) count as horizontal (a step in
 /// L(<z)); a steeper slope would only amplify rounding.
@@ -111,8 +111,7 @@ pub fn segments(world: &World) -> Vec<(f64, f64, f64)> {
 
 /// Appends every segment at every sample to `layers.csv`.
 pub struct LayersWriter {
-    path: PathBuf,
-    out: BufWriter<File>,
+    file: Appender,
     /// Piston area S (µm²).
     area: f64,
     /// δz (µm).
@@ -123,20 +122,30 @@ impl LayersWriter {
     /// Creates the file and writes the header
     /// `time,filament,segment,height,birth_time,local_density`.
     pub fn create(dir: &Path, area: f64, slice_height: f64) -> Result<Self, RunError> {
-        let path = dir.join("layers.csv");
-        let file = File::create(&path).map_err(|e| RunError::output(&path, e))?;
-        let mut w = LayersWriter {
-            path,
-            out: BufWriter::new(file),
+        let file = Appender::create(
+            dir.join("layers.csv"),
+            "time,filament,segment,height,birth_time,local_density",
+        )?;
+        Ok(LayersWriter {
+            file,
             area,
             slice_height,
-        };
-        writeln!(
-            w.out,
-            "time,filament,segment,height,birth_time,local_density"
-        )
-        .map_err(|e| RunError::output(&w.path, e))?;
-        Ok(w)
+        })
+    }
+
+    /// Continues an existing file after its first `len` bytes (a resumed run).
+    pub fn reopen(dir: &Path, len: u64, area: f64, slice_height: f64) -> Result<Self, RunError> {
+        let file = Appender::reopen(dir.join("layers.csv"), len)?;
+        Ok(LayersWriter {
+            file,
+            area,
+            slice_height,
+        })
+    }
+
+    /// Bytes written so far, synced to disk (what a checkpoint records).
+    pub fn durable_len(&mut self) -> Result<u64, RunError> {
+        self.file.durable_len()
     }
 
     /// Writes every segment of `world` at time `time`; segment 0 is at the minus end.
@@ -148,22 +157,17 @@ impl LayersWriter {
             for (k, w) in p.windows(2).enumerate() {
                 let z = 0.5 * (w[0].z + w[1].z);
                 let rho = profile.in_slice(z, self.slice_height) / volume;
-                writeln!(self.out, "{time},{},{k},{z},{},{rho}", f.id, f.birth_time)
-                    .map_err(|e| RunError::output(&self.path, e))?;
+                let a = &mut self.file;
+                writeln!(a.out, "{time},{},{k},{z},{},{rho}", f.id, f.birth_time)
+                    .map_err(|e| RunError::output(&a.path, e))?;
             }
         }
         Ok(())
     }
 
     /// Flushes to disk, reporting any write error.
-    pub fn finish(mut self) -> Result<(), RunError> {
-        self.out
-            .flush()
-            .map_err(|e| RunError::output(&self.path, e))?;
-        self.out
-            .get_ref()
-            .sync_all()
-            .map_err(|e| RunError::output(&self.path, e))
+    pub fn finish(self) -> Result<(), RunError> {
+        self.file.finish()
     }
 }
 

@@ -25,14 +25,14 @@ pub const TIMESERIES_COLUMNS: [&str; 12] = [
 
 /// An output file that grows by whole rows; it can be cut back to a recorded length and
 /// continued (a resumed run), and tells its durable length (a checkpoint).
-struct Appender {
-    path: PathBuf,
-    out: BufWriter<File>,
+pub(crate) struct Appender {
+    pub(crate) path: PathBuf,
+    pub(crate) out: BufWriter<File>,
 }
 
 impl Appender {
     /// Creates (truncates) `path` and writes `header` as its first line.
-    fn create(path: PathBuf, header: &str) -> Result<Self, RunError> {
+    pub(crate) fn create(path: PathBuf, header: &str) -> Result<Self, RunError> {
         let file = File::create(&path).map_err(|e| RunError::output(&path, e))?;
         let mut a = Appender {
             path,
@@ -45,7 +45,7 @@ impl Appender {
     /// Opens an existing `path`, cuts it back to `len` bytes (the rows a kill left after the
     /// checkpoint go) and continues there. A file shorter than `len` lost rows the checkpoint
     /// counts: an error, never a silent gap.
-    fn reopen(path: PathBuf, len: u64) -> Result<Self, RunError> {
+    pub(crate) fn reopen(path: PathBuf, len: u64) -> Result<Self, RunError> {
         let mut file = std::fs::OpenOptions::new()
             .write(true)
             .open(&path)
@@ -78,7 +78,7 @@ impl Appender {
     }
 
     /// Flushes, syncs the data to disk and returns the file length (bytes).
-    fn durable_len(&mut self) -> Result<u64, RunError> {
+    pub(crate) fn durable_len(&mut self) -> Result<u64, RunError> {
         self.flush()?;
         let file = self.out.get_mut();
         file.sync_data()
@@ -87,7 +87,7 @@ impl Appender {
     }
 
     /// Flushes to disk, reporting any write error.
-    fn finish(mut self) -> Result<(), RunError> {
+    pub(crate) fn finish(mut self) -> Result<(), RunError> {
         self.flush()?;
         self.out
             .get_ref()
