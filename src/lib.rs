@@ -20,6 +20,7 @@ pub mod checkpoint;
 pub mod engine;
 pub mod error;
 pub mod export;
+pub mod figure;
 pub mod model;
 pub mod output;
 pub mod physics;

@@ -66,6 +66,10 @@ enum Command {
     Plot(actinet::plot::cli::PlotArgs),
     /// Export a run's positions.csv (--vtk: VTK PolyData per sample + .pvd time index).
     Export(actinet::export::cli::ExportArgs),
+    /// Regenerate a figure of the paper (sweep, analysis, PNG + SVG + CSV); see docs/figures.md.
+    Figure(actinet::figure::cli::FigureArgs),
+    /// Regenerate every figure and REPRODUCTION.md (our exponents beside the paper's).
+    Reproduce(actinet::figure::cli::ReproduceArgs),
 }
 
 fn main() -> ExitCode {
@@ -86,6 +90,8 @@ fn execute(cmd: Command) -> Result<(), String> {
         Command::Analyze(a) => actinet::analysis::cli::analyze_command(a),
         Command::Plot(a) => actinet::plot::cli::plot_command(a),
         Command::Export(a) => actinet::export::cli::export_command(a),
+        Command::Figure(a) => actinet::figure::cli::figure_command(a),
+        Command::Reproduce(a) => actinet::figure::cli::reproduce_command(a),
         Command::Check { scene, set } => {
             let (s, warnings) = Scene::load(&scene, &set).map_err(|e| e.to_string())?;
             print!("{}", s.to_resolved_toml());

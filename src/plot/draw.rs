@@ -26,9 +26,10 @@ fn scale(panel: (u32, u32)) -> f64 {
     (panel.0.min(panel.1 * 4 / 3) as f64 / 800.0).max(0.4)
 }
 
-/// Height of the caption strip (px).
-pub(super) fn caption_height(panel: (u32, u32)) -> u32 {
-    (44.0 * scale(panel)) as u32
+/// Height of the caption strip (px): 44 px for one line, 28 px more per further line.
+pub(super) fn caption_height(panel: (u32, u32), text: &str) -> u32 {
+    let extra = text.lines().count().saturating_sub(1) as f64;
+    ((44.0 + 28.0 * extra) * scale(panel)) as u32
 }
 
 pub(super) fn render<DB: DrawingBackend>(
@@ -46,14 +47,16 @@ pub(super) fn render<DB: DrawingBackend>(
     let s = scale(fig.panel_size);
     let (body, caption) = if let Some(text) = &fig.caption {
         let (w, h) = root.dim_in_pixel();
-        let (body, strip) = root.split_vertically(h - caption_height(fig.panel_size));
-        strip
-            .draw(&Text::new(
-                text.clone(),
-                ((w / 60) as i32, (10.0 * s) as i32),
-                (FAMILY, 20.0 * s).into_font().color(&BLACK.mix(0.8)),
-            ))
-            .map_err(|e| err(&e))?;
+        let (body, strip) = root.split_vertically(h - caption_height(fig.panel_size, text));
+        for (i, line) in text.lines().enumerate() {
+            strip
+                .draw(&Text::new(
+                    line.to_string(),
+                    ((w / 60) as i32, ((10.0 + 28.0 * i as f64) * s) as i32),
+                    (FAMILY, 20.0 * s).into_font().color(&BLACK.mix(0.8)),
+                ))
+                .map_err(|e| err(&e))?;
+        }
         (body, Some(strip))
     } else {
         (root.clone(), None)

@@ -92,7 +92,7 @@ pub struct Panel {
     pub series: Vec<Series>,
 }
 
-/// A figure: panels on a grid, optionally a caption line below them.
+/// A figure: panels on a grid, optionally a caption below them (one line per `\n`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
     pub panels: Vec<Panel>,
@@ -121,10 +121,9 @@ impl Figure {
     pub fn size(&self) -> (u32, u32) {
         let cols = self.columns.max(1) as u32;
         let rows = self.panels.len().div_ceil(self.columns.max(1)) as u32;
-        let caption = if self.caption.is_some() {
-            draw::caption_height(self.panel_size)
-        } else {
-            0
+        let caption = match &self.caption {
+            Some(text) => draw::caption_height(self.panel_size, text),
+            None => 0,
         };
         (
             self.panel_size.0 * cols,

@@ -102,7 +102,8 @@ pub fn render(grid_keys: &[String], runs: &[PlannedRun], states: &[RunState]) ->
     out
 }
 
-fn csv_line(fields: &[String]) -> String {
+/// One CSV line (with its newline); fields holding a comma, quote or newline are quoted.
+pub fn csv_line(fields: &[String]) -> String {
     let quoted: Vec<String> = fields
         .iter()
         .map(|f| {
