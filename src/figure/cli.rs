@@ -43,6 +43,10 @@ pub struct ReproduceArgs {
     /// to it.
     #[arg(long)]
     pub markdown: Option<PathBuf>,
+    /// Only these figures (comma-separated, e.g. fig2,fig3); the report names the others as
+    /// not made.
+    #[arg(long, value_delimiter = ',')]
+    pub figures: Vec<String>,
 }
 
 fn execution(c: &Common, slurm: bool) -> Result<Execution, String> {
@@ -74,7 +78,7 @@ pub fn figure_command(a: FigureArgs) -> Result<(), String> {
     let exec = execution(&a.common, a.slurm)?;
     let (out, scale) = (&a.common.out, a.common.scale);
     if a.name == "all" {
-        let (written, _, failed) = make_all(out, scale, &exec)?;
+        let (written, _, failed) = make_all(out, scale, &exec, None)?;
         written.iter().for_each(report);
         return match failed.len() {
             0 => Ok(()),
@@ -104,9 +108,16 @@ pub fn reproduce_command(a: ReproduceArgs) -> Result<(), String> {
         .clone()
         .unwrap_or_else(|| out.join("REPRODUCTION.md"));
     let started = std::time::Instant::now();
-    let (written, times, failed) = make_all(out, scale, &exec)?;
+    let only = (!a.figures.is_empty()).then_some(a.figures.as_slice());
+    let (written, times, failed) = make_all(out, scale, &exec, only)?;
+    let skipped: Vec<&str> = super::FIGURES
+        .iter()
+        .map(|(n, _)| *n)
+        .filter(|n| *n != "all" && only.is_some_and(|o| !o.iter().any(|x| x == n)))
+        .collect();
     let text = super::reproduce::render(
         &written,
+        &skipped,
         &times,
         &failed,
         scale,

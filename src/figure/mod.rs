@@ -223,15 +223,28 @@ pub struct StudyTime {
 /// could not be drawn with why (too few runs for an estimate, say).
 pub type All = (Vec<Written>, Vec<StudyTime>, Vec<(String, String)>);
 
-/// Every figure, each study run once (in the order of [`FIGURES`]), with the time each study
-/// took; a figure that cannot be drawn is reported, not fatal to the others. After `--slurm`
-/// (nothing run) the lists are empty.
-pub fn make_all(dir: &Path, scale: Scale, exec: &Execution) -> Result<All, String> {
+/// Every figure (or those named in `only`), each study run once (in the order of
+/// [`FIGURES`]), with the time each study took; a figure that cannot be drawn is reported,
+/// not fatal to the others. After `--slurm` (nothing run) the lists are empty.
+pub fn make_all(
+    dir: &Path,
+    scale: Scale,
+    exec: &Execution,
+    only: Option<&[String]>,
+) -> Result<All, String> {
+    if let Some(names) = only {
+        for n in names {
+            if n == "all" || !FIGURES.iter().any(|(f, _)| f == n) {
+                return Err(unknown(n));
+            }
+        }
+    }
     let mut done: Vec<(Study, Vec<StudyRun>)> = Vec::new();
     let mut times = Vec::new();
     let mut out = Vec::new();
     let mut failed = Vec::new();
-    for (name, _) in FIGURES.iter().filter(|(n, _)| *n != "all") {
+    let wanted = |n: &str| n != "all" && only.is_none_or(|o| o.iter().any(|x| x == n));
+    for (name, _) in FIGURES.iter().filter(|(n, _)| wanted(n)) {
         let study = study_of(name, scale)?;
         let key = study.name;
         if !done.iter().any(|(s, _)| s.name == key) {

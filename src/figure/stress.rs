@@ -383,7 +383,9 @@ fn bootstrap_exponents(
     entity: u64,
 ) -> Result<(f64, Vec<f64>, String), String> {
     let fit = log_fit(pts, true);
-    let (orig, _) = high_exponent(&fit).ok_or_else(|| fit_note(&fit))?;
+    if let LogFit::None(e) = &fit {
+        return Err(e.clone());
+    }
     let good: Vec<(f64, f64)> = pts
         .iter()
         .copied()
@@ -419,6 +421,11 @@ fn bootstrap_exponents(
             (good, format!("all {n} runs"))
         }
     };
+    // the original value is the same power-law fit on the whole fitting set (the red cross)
+    let (x, y): (Vec<f64>, Vec<f64>) = set.iter().copied().unzip();
+    let orig = crate::analysis::fit_power_law(&x, &y)
+        .map_err(|e| e.to_string())?
+        .exponent;
     let mut values = Vec::new();
     let opts = BootstrapOptions {
         seed,
