@@ -80,6 +80,12 @@ pub fn figure_command(a: FigureArgs) -> Result<(), String> {
     if a.name == "all" {
         let (written, _, failed) = make_all(out, scale, &exec, None)?;
         written.iter().for_each(report);
+        if a.slurm {
+            eprintln!(
+                "actinet: figure: all: submit the scripts above, then rerun this command \
+                 without --slurm to draw the figures"
+            );
+        }
         return match failed.len() {
             0 => Ok(()),
             n => Err(format!("{n} figure(s) not drawn (see above)")),

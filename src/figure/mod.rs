@@ -243,13 +243,19 @@ pub fn make_all(
     let mut times = Vec::new();
     let mut out = Vec::new();
     let mut failed = Vec::new();
+    // studies handed to SLURM (each written once)
+    let mut submitted: Vec<&str> = Vec::new();
     let wanted = |n: &str| n != "all" && only.is_none_or(|o| o.iter().any(|x| x == n));
     for (name, _) in FIGURES.iter().filter(|(n, _)| wanted(n)) {
         let study = study_of(name, scale)?;
         let key = study.name;
+        if submitted.contains(&key) {
+            continue;
+        }
         if !done.iter().any(|(s, _)| s.name == key) {
             let started = std::time::Instant::now();
             let Some(runs) = study.execute(dir, exec)? else {
+                submitted.push(key);
                 continue;
             };
             times.push(StudyTime {

@@ -79,7 +79,10 @@ pub fn render(
     for w in written {
         for c in &w.comparisons {
             let (v, ci) = match c.ours {
-                Some((v, ci)) => (num(v), format!("[{}, {}]", num(ci[0]), num(ci[1]))),
+                Some((v, ci)) if ci.iter().all(|x| x.is_finite()) => {
+                    (num(v), format!("[{}, {}]", num(ci[0]), num(ci[1])))
+                }
+                Some((v, _)) => (num(v), "–".into()),
                 None => ("–".into(), "–".into()),
             };
             s.push_str(&format!(
@@ -92,10 +95,7 @@ pub fn render(
             ));
         }
     }
-    s.push_str(
-        "\nThe flux ρ_s·v_s should not depend on σ0 (η_v + η_ρ ≈ 0); `fig2.csv` lists it per \
-         run.\n\n",
-    );
+    s.push_str("\n`fig2.csv` lists the flux ρ_s·v_s of every run.\n\n");
     s.push_str("## Cost\n\n| study | runs | wall time of this command | single-core estimate |\n|---|---|---|---|\n");
     for t in times {
         s.push_str(&format!(

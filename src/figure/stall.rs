@@ -269,7 +269,10 @@ pub fn s13(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Stri
     let cmp = vec![Comparison {
         quantity: "v_s ∝ σ0^η at f_s = 3.87 pN, high stress".into(),
         ours: high_exponent(&fit),
-        how: "as η_v, on the S13 sweep; 95 % Student-t".into(),
+        how: match &fit {
+            super::panels::LogFit::None(e) => e.clone(),
+            _ => "as η_v, on the S13 sweep; 95 % Student-t".into(),
+        },
         paper: "a different exponent (not quoted)".into(),
         theory: "−2/7 above threshold".into(),
     }];

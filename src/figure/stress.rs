@@ -171,6 +171,15 @@ pub fn fig2(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Str
             theory: "2/7 = 0.286".into(),
         },
     ];
+    if let (Some(a), Some(b)) = (high_exponent(&fv), high_exponent(&fr)) {
+        cmp.push(Comparison {
+            quantity: "η_v + η_ρ: the flux ρ_s·v_s against σ0".into(),
+            ours: Some((a.0 + b.0, [f64::NAN, f64::NAN])),
+            how: "sum of the two estimates above (no interval: they share the runs)".into(),
+            paper: "≈ 0 (0.03)".into(),
+            theory: "0".into(),
+        });
+    }
     cmp.push(match &fv {
         LogFit::Broken(b) => Comparison {
             quantity: "transition stress σ* (Pa), kink of v_s(σ0)".into(),
