@@ -217,6 +217,8 @@ pub struct StudyTime {
     pub seconds: f64,
     /// The single-core estimate of [`Study::estimated_cost`] (s).
     pub estimated: f64,
+    /// Sum of the runs' own wall times (`summary.json`'s `wall_time_s`, s), whenever they ran.
+    pub run_seconds: f64,
 }
 
 /// What [`make_all`] made: the figures drawn, the time of each study, and the figures that
@@ -263,6 +265,7 @@ pub fn make_all(
                 runs: runs.len(),
                 seconds: started.elapsed().as_secs_f64(),
                 estimated: study.estimated_cost(),
+                run_seconds: runs.iter().map(study::wall_time).sum(),
             });
             done.push((study, runs));
         }

@@ -96,20 +96,26 @@ pub fn render(
         }
     }
     s.push_str("\n`fig2.csv` lists the flux ρ_s·v_s of every run.\n\n");
-    s.push_str("## Cost\n\n| study | runs | wall time of this command | single-core estimate |\n|---|---|---|---|\n");
+    s.push_str(
+        "## Cost\n\n| study | runs | sum of the runs' wall times | wall time of this command | \
+         single-core estimate |\n|---|---|---|---|---|\n",
+    );
     for t in times {
         s.push_str(&format!(
-            "| {} | {} | {:.1} min | {:.1} min |\n",
+            "| {} | {} | {:.1} min | {:.1} min | {:.1} min |\n",
             t.study,
             t.runs,
+            t.run_seconds / 60.0,
             t.seconds / 60.0,
             t.estimated / 60.0
         ));
     }
     s.push_str(&format!(
         "\nWhole command: {:.1} min of wall time (runs already completed in `{}` are skipped, \
-         so a rerun costs only the analysis and the plots). The estimate assumes 50 µs per \
-         vertex-step (docs/figures.md).\n\n",
+         so a rerun costs only the analysis and the plots). The runs' own wall times come from \
+         their `summary.json` and depend on the load of the machine they ran on (runs in \
+         parallel share its cores). The estimate assumes 50 µs per vertex-step \
+         (docs/figures.md).\n\n",
         seconds / 60.0,
         out.display()
     ));

@@ -303,3 +303,12 @@ pub fn levels(runs: &[StudyRun], key: &str) -> Vec<f64> {
     v.dedup();
     v
 }
+
+/// A run's own wall time from its `summary.json` (s; 0 when unknown).
+pub fn wall_time(run: &StudyRun) -> f64 {
+    std::fs::read_to_string(run.dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["wall_time_s"].as_f64())
+        .unwrap_or(0.0)
+}
