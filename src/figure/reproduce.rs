@@ -6,6 +6,7 @@ use std::path::{Component, Path, PathBuf};
 
 /// The report for the figures `written` in `out` at `scale`, to be written at `markdown`
 /// (figures are linked relative to it). `seconds`: wall time of the whole command.
+#[allow(clippy::too_many_arguments)] // the parts of one report, each used once
 pub fn render(
     written: &[Written],
     skipped: &[&str],
