@@ -78,6 +78,10 @@ enum Command {
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
     },
+    /// Regenerate a figure of the paper (sweep, analysis, PNG + SVG + CSV); see docs/figures.md.
+    Figure(actinet::figure::cli::FigureArgs),
+    /// Regenerate every figure and REPRODUCTION.md (our exponents beside the paper's).
+    Reproduce(actinet::figure::cli::ReproduceArgs),
 }
 
 fn main() -> ExitCode {
@@ -99,6 +103,8 @@ fn execute(cmd: Command) -> Result<(), String> {
         Command::Plot(a) => actinet::plot::cli::plot_command(a),
         Command::Export(a) => actinet::export::cli::export_command(a),
         Command::Accuracy { quick, out, only } => actinet::accuracy::command(quick, &only, &out),
+        Command::Figure(a) => actinet::figure::cli::figure_command(a),
+        Command::Reproduce(a) => actinet::figure::cli::reproduce_command(a),
         Command::Check { scene, set } => {
             let (s, warnings) = Scene::load(&scene, &set).map_err(|e| e.to_string())?;
             print!("{}", s.to_resolved_toml());
