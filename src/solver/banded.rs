@@ -19,6 +19,9 @@ pub struct NotPositiveDefinite {
     pub pivot: f64,
 }
 
+/// The half-bandwidth of filament blocks, with its own solve kernel.
+const FAST_BANDWIDTH: usize = 8;
+
 impl BandedSpd {
     /// Resizes to `dim` with half-bandwidth `w` and zeroes every entry (keeps the allocation).
     pub fn reset(&mut self, dim: usize, w: usize) {
@@ -128,6 +131,9 @@ impl BandedSpd {
     /// sweeps read the factor row by row.
     pub fn solve_factored(&self, b: &mut [f64]) {
         let w = self.half_bandwidth;
+        if w == FAST_BANDWIDTH {
+            return self.solve_factored_w8(b);
+        }
         let stride = w + 1;
         let n = self.dim;
         let b = &mut b[..n];
@@ -147,6 +153,65 @@ impl BandedSpd {
             let reach = w.min(i);
             for (d, &l) in row[1..=reach].iter().enumerate() {
                 b[i - 1 - d] -= l * xi;
+            }
+        }
+    }
+    /// [`BandedSpd::solve_factored`] for half-bandwidth 8. Past the first rows each sweep
+    /// keeps its last eight unknowns in registers, sums the seven far terms of a row in two
+    /// chains and subtracts the nearest term last, so the dependency from one row to the
+    /// next is one multiply–subtract (the generic sweep waits on eight). The results differ
+    /// from the generic sweep by rounding only.
+    fn solve_factored_w8(&self, b: &mut [f64]) {
+        const S: usize = 9;
+        let n = self.dim;
+        let b = &mut b[..n];
+        let data = &self.data[..n * S];
+        // forward: L·y = b
+        for i in 0..8.min(n) {
+            let row = &data[i * S..(i + 1) * S];
+            let mut s = b[i];
+            for d in 0..i {
+                s -= row[1 + d] * b[i - 1 - d];
+            }
+            b[i] = s * row[0];
+        }
+        if n > 8 {
+            // w_d = y_{i−1−d}
+            let (mut w0, mut w1, mut w2, mut w3) = (b[7], b[6], b[5], b[4]);
+            let (mut w4, mut w5, mut w6, mut w7) = (b[3], b[2], b[1], b[0]);
+            for (bi, row) in b[8..].iter_mut().zip(data[8 * S..].chunks_exact(S)) {
+                let l: &[f64; S] = row.try_into().unwrap();
+                let odd = l[2] * w1 + l[4] * w3 + l[6] * w5 + l[8] * w7;
+                let even = l[3] * w2 + l[5] * w4 + l[7] * w6;
+                let y = ((*bi - (odd + even)) - l[1] * w0) * l[0];
+                *bi = y;
+                (w7, w6, w5, w4, w3, w2, w1, w0) = (w6, w5, w4, w3, w2, w1, w0, y);
+            }
+        }
+        // backward: Lᵀ·x = y by columns, x_i = (y_i − Σ_d L[i+1+d][i]·x_{i+1+d})/L_ii
+        let tail = n.saturating_sub(8);
+        for i in (tail..n).rev() {
+            let mut s = b[i];
+            for d in (0..n - 1 - i).rev() {
+                s -= data[(i + 1 + d) * S + 1 + d] * b[i + 1 + d];
+            }
+            b[i] = s * data[i * S];
+        }
+        if tail > 0 {
+            // w_d = x_{i+1+d}
+            let (mut w0, mut w1, mut w2, mut w3) = (b[tail], b[tail + 1], b[tail + 2], b[tail + 3]);
+            let (mut w4, mut w5, mut w6, mut w7) =
+                (b[tail + 4], b[tail + 5], b[tail + 6], b[tail + 7]);
+            for i in (0..tail).rev() {
+                let below: &[f64; 8 * S] = data[(i + 1) * S..(i + 9) * S].try_into().unwrap();
+                let odd = below[S + 2] * w1
+                    + below[3 * S + 4] * w3
+                    + below[5 * S + 6] * w5
+                    + below[7 * S + 8] * w7;
+                let even = below[2 * S + 3] * w2 + below[4 * S + 5] * w4 + below[6 * S + 7] * w6;
+                let x = ((b[i] - (odd + even)) - below[1] * w0) * data[i * S];
+                b[i] = x;
+                (w7, w6, w5, w4, w3, w2, w1, w0) = (w6, w5, w4, w3, w2, w1, w0, x);
             }
         }
     }
@@ -177,6 +242,41 @@ mod tests {
         f.solve_factored(&mut b);
         for i in 0..n {
             assert!((b[i] - x[i]).abs() < 1e-12, "{i}: {} vs {}", b[i], x[i]);
+        }
+    }
+
+    /// The kernels of the filament bandwidth agree with a dense reference at every size
+    /// (shorter than the band, around it, longer).
+    #[test]
+    fn filament_bandwidth_kernels_match_dense() {
+        for n in [1, 3, 8, 9, 16, 17, 33] {
+            let w = FAST_BANDWIDTH;
+            let mut a = BandedSpd::default();
+            a.reset(n, w);
+            let mut dense = vec![vec![0.0; n]; n];
+            for i in 0..n {
+                a.add(i, i, 20.0 + (i % 5) as f64);
+                dense[i][i] += 20.0 + (i % 5) as f64;
+                for d in 1..=w.min(i) {
+                    let v = ((i * 7 + d * 3) % 11) as f64 / 11.0 - 0.5;
+                    a.add(i, i - d, v);
+                    dense[i][i - d] += v;
+                    dense[i - d][i] += v;
+                }
+            }
+            let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).cos()).collect();
+            let mut y = vec![0.0; n];
+            a.mul(&x, &mut y);
+            for i in 0..n {
+                let want: f64 = (0..n).map(|j| dense[i][j] * x[j]).sum();
+                assert!((y[i] - want).abs() < 1e-12, "mul n={n} row {i}");
+            }
+            let mut f = a.clone();
+            f.factorize().unwrap();
+            f.solve_factored(&mut y);
+            for i in 0..n {
+                assert!((y[i] - x[i]).abs() < 1e-12, "solve n={n} row {i}");
+            }
         }
     }
 
