@@ -56,6 +56,7 @@ fn constants(scene: &Scene, walls: bool) -> StepConstants {
             tolerance: scene.solver.tolerance,
             max_iterations: scene.solver.max_iterations,
         },
+        brownian_tolerance: scene.solver.brownian_tolerance,
     }
 }
 

@@ -151,6 +151,7 @@ impl Simulation {
                 tolerance: scene.solver.tolerance,
                 max_iterations: scene.solver.max_iterations,
             },
+            brownian_tolerance: scene.solver.brownian_tolerance,
         };
         let steric = scene.steric.as_ref().map(|st| StericConstants {
             stiffness: st.stiffness,

@@ -141,6 +141,12 @@ pub struct SolverParams {
     /// changing after the last solve in 87% of the steps of validation/network.rs, and the
     /// contacts it missed let filaments pass through each other; 16 leaves < 0.5% unsettled.
     pub contact_iterations: u32,
+    /// The C++ engine's criterion, as an alternative stop: a solve also ends once every
+    /// coordinate's residual, as a displacement (r_i·dt/γ_i, µm), is below this fraction of
+    /// the smallest Brownian displacement √(2kT·dt/γ) of any filament vertex. Absent = only
+    /// `tolerance` (no effect at kT = 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub brownian_tolerance: Option<f64>,
 }
 
 impl Default for SolverParams {
@@ -149,6 +155,7 @@ impl Default for SolverParams {
             tolerance: 1e-6,
             max_iterations: 500,
             contact_iterations: 16,
+            brownian_tolerance: None,
         }
     }
 }

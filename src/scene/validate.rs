@@ -35,6 +35,9 @@ fn schema() -> toml::Table {
         f.insert("growth_force".into(), toml::Value::Float(1.0));
         f.insert("stall_force".into(), toml::Value::Float(1.0));
     }
+    if let Some(toml::Value::Table(sv)) = t.get_mut("solver") {
+        sv.insert("brownian_tolerance".into(), toml::Value::Float(0.05));
+    }
     t
 }
 
@@ -296,6 +299,9 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
 
     let sv = &s.solver;
     c.range("solver.tolerance", sv.tolerance, 0.0, false, 0.1, false, "")?;
+    if let Some(b) = sv.brownian_tolerance {
+        c.range("solver.brownian_tolerance", b, 0.0, false, 1.0, false, "")?;
+    }
     if sv.max_iterations == 0 || sv.max_iterations > 1_000_000 {
         return Err(c.fail(
             "solver.max_iterations",

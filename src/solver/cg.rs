@@ -43,8 +43,22 @@ pub fn solve(
     b: &[f64],
     x: &mut [f64],
     ws: &mut CgWorkspace,
+    apply: impl FnMut(&[f64], &mut [f64]),
+    precondition: impl FnMut(&[f64], &mut [f64]),
+) -> CgInfo {
+    solve_until(params, b, x, ws, apply, precondition, |_| false)
+}
+
+/// [`solve`] that also stops as soon as `good_enough(r)` holds for the residual r = b − A·x
+/// (an absolute criterion in the problem's own units, tested after each iteration).
+pub fn solve_until(
+    params: CgParams,
+    b: &[f64],
+    x: &mut [f64],
+    ws: &mut CgWorkspace,
     mut apply: impl FnMut(&[f64], &mut [f64]),
     mut precondition: impl FnMut(&[f64], &mut [f64]),
+    good_enough: impl Fn(&[f64]) -> bool,
 ) -> CgInfo {
     let n = b.len();
     for v in [&mut ws.r, &mut ws.z, &mut ws.p, &mut ws.q] {
@@ -65,7 +79,7 @@ pub fn solve(
         ws.r[i] = b[i] - ws.q[i];
     }
     let mut rel = dot(&ws.r, &ws.r).sqrt() / bnorm;
-    if rel <= params.tolerance {
+    if rel <= params.tolerance || good_enough(&ws.r) {
         return CgInfo {
             iterations: 0,
             relative_residual: rel,
@@ -91,7 +105,7 @@ pub fn solve(
             ws.r[i] -= alpha * ws.q[i];
         }
         rel = dot(&ws.r, &ws.r).sqrt() / bnorm;
-        if rel <= params.tolerance {
+        if rel <= params.tolerance || good_enough(&ws.r) {
             return CgInfo {
                 iterations: it,
                 relative_residual: rel,
@@ -116,6 +130,50 @@ pub fn solve(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The absolute stop ends the iteration early, at a residual that meets it, and never
+    /// later than the relative tolerance alone.
+    #[test]
+    fn absolute_criterion_stops_early_and_is_met() {
+        let n = 80;
+        let apply = |v: &[f64], out: &mut [f64]| {
+            for i in 0..n {
+                out[i] = 2.01 * v[i]
+                    - if i > 0 { v[i - 1] } else { 0.0 }
+                    - if i + 1 < n { v[i + 1] } else { 0.0 };
+            }
+        };
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
+        let params = CgParams {
+            tolerance: 1e-12,
+            max_iterations: 500,
+        };
+        let mut ws = CgWorkspace::default();
+        let mut x = vec![0.0; n];
+        let strict = solve(params, &b, &mut x, &mut ws, apply, |r, z| {
+            z.copy_from_slice(r)
+        });
+        let bound = 1e-3;
+        let mut y = vec![0.0; n];
+        let loose = solve_until(
+            params,
+            &b,
+            &mut y,
+            &mut ws,
+            apply,
+            |r, z| z.copy_from_slice(r),
+            |r| r.iter().all(|v| v.abs() <= bound),
+        );
+        assert!(strict.converged && loose.converged);
+        assert!(
+            loose.iterations < strict.iterations,
+            "{loose:?} vs {strict:?}"
+        );
+        let mut ay = vec![0.0; n];
+        apply(&y, &mut ay);
+        let worst = (0..n).map(|i| (ay[i] - b[i]).abs()).fold(0.0, f64::max);
+        assert!(worst <= bound * (1.0 + 1e-9), "max residual {worst}");
+    }
 
     #[test]
     fn solves_a_laplacian() {

@@ -65,6 +65,9 @@ pub struct StepConstants {
     /// Largest other stiffness a vertex can feel (pN/µm), to size the axial penalty.
     pub contact_stiffness: f64,
     pub cg: CgParams,
+    /// `solver.brownian_tolerance`: also stop a solve when every residual, as a displacement,
+    /// is below this fraction of the smallest Brownian displacement.
+    pub brownian_tolerance: Option<f64>,
 }
 
 /// What the mechanics stage did in one step.
@@ -168,6 +171,10 @@ pub struct Mechanics {
     order: Vec<u32>,
     /// Cross couplings the forest does not hold (they close cycles): left to CG.
     loose: u32,
+    /// dt/γ_v per coordinate (µm/pN): turns a force residual into a displacement.
+    mobility: Vec<f64>,
+    /// `brownian_tolerance` × the smallest Brownian displacement of the step (µm); 0 = none.
+    brownian_bound: f64,
 }
 
 /// The filaments a coupling touches, each once, in vertex order.
@@ -290,6 +297,17 @@ impl Mechanics {
                 self.pinned[f.first + v] = true;
             }
         }
+        self.mobility.clear();
+        let mut smallest = f64::INFINITY;
+        for blk in &self.blocks {
+            let m = c.dt / blk.gamma;
+            self.mobility.extend(std::iter::repeat_n(m, 3 * blk.n));
+            smallest = smallest.min((2.0 * c.kt * m).sqrt());
+        }
+        self.brownian_bound = match c.brownian_tolerance {
+            Some(t) if c.kt > 0.0 && smallest.is_finite() => t * smallest,
+            _ => 0.0,
+        };
         let counts: Vec<usize> = filaments.iter().map(|f| f.count).collect();
         let forces = split_lengths(&mut self.forces, counts.iter().copied());
         let noise = split_lengths(&mut self.noise, counts.iter().map(|n| 3 * n));
@@ -585,19 +603,28 @@ impl Mechanics {
         let blocks = &self.blocks;
         let cross = &self.cross;
         let order = &self.order;
+        let (mobility, bound) = (&self.mobility, self.brownian_bound);
         let apply =
             |x: &[f64], out: &mut [f64]| apply_system(blocks, cross, couplings, x, out, pool);
         let precondition = |r: &[f64], z: &mut [f64]| {
             z.copy_from_slice(r);
             forest_solve(blocks, order, z, pool);
         };
-        cg::solve(
+        // max_i |r_i|·dt/γ_i ≤ bound (µm); never with bound = 0 (no criterion, or kT = 0)
+        let good_enough = |r: &[f64]| {
+            bound > 0.0
+                && r.iter()
+                    .zip(mobility)
+                    .all(|(ri, m)| (ri * m).abs() <= bound)
+        };
+        cg::solve_until(
             params,
             &self.rhs,
             &mut self.dx,
             &mut self.cg,
             apply,
             precondition,
+            good_enough,
         )
     }
 }
