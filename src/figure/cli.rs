@@ -24,7 +24,7 @@ pub struct Common {
 /// `actinet figure NAME --out DIR`.
 #[derive(Debug, clap::Args)]
 pub struct FigureArgs {
-    /// fig2, fig3, fig4, s5 … s13, or all (see docs/figures.md).
+    /// fig2, fig3, fig4, s1 … s13, or all (see docs/figures.md).
     pub name: String,
     #[command(flatten)]
     pub common: Common,

@@ -8,7 +8,7 @@
 //! share a study (Fig. 2 and S5–S9 all come from the stress sweep) share its runs.
 //!
 //! Families: [`stress`] (Fig. 2, S5–S9), [`free`] (Fig. 3, S12), [`stall`] (Fig. 4, S13),
-//! [`layers`] (S10, S11). [`reproduce`] writes REPRODUCTION.md from all of them.
+//! [`layers`] (S10, S11), [`sensitivity`] (S1–S4). [`reproduce`] writes REPRODUCTION.md from all of them.
 
 pub mod cli;
 pub mod csv;
@@ -16,6 +16,7 @@ pub mod free;
 pub mod layers;
 pub mod panels;
 pub mod reproduce;
+pub mod sensitivity;
 pub mod stall;
 pub mod stress;
 pub mod study;
@@ -67,7 +68,7 @@ impl Scale {
 }
 
 /// The figures, with the family that draws each.
-pub const FIGURES: [(&str, &str); 13] = [
+pub const FIGURES: [(&str, &str); 17] = [
     (
         "fig2",
         "h(t), ρ(t), v_s(σ0) and ρ_s(σ0) with the two-regime fit (f_s = ∞)",
@@ -77,6 +78,13 @@ pub const FIGURES: [(&str, &str); 13] = [
         "fig4",
         "stall threshold: v_s against f_s, and rescaled against f_s/σ0",
     ),
+    (
+        "s1",
+        "lid and bottom stress σ_top(t), σ_bottom(t) for several K_confine",
+    ),
+    ("s2", "h(t) for several K_confine at three stresses"),
+    ("s3", "h(t) and σ_top(t) for several K_steric"),
+    ("s4", "h(t) and σ_top(t) for several lid attenuations α"),
     ("s5", "nucleator states FF, AF, AA against time"),
     (
         "s6",
@@ -161,6 +169,9 @@ pub fn study_of(name: &str, scale: Scale) -> Result<Study, String> {
         "fig4" => stall::study(scale),
         "s13" => stall::stress_study(scale),
         "s10" | "s11" => layers::study(scale),
+        "s1" | "s2" => sensitivity::confinement(scale),
+        "s3" => sensitivity::steric(scale),
+        "s4" => sensitivity::attenuation(scale),
         _ => return Err(unknown(name)),
     })
 }
@@ -202,6 +213,10 @@ pub fn draw(name: &str, dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<
         "fig4" => stall::fig4(dir, study, runs),
         "s13" => stall::s13(dir, study, runs),
         "s10" | "s11" => layers::figure(name, dir, study, runs),
+        "s1" => sensitivity::s1(dir, study, runs),
+        "s2" => sensitivity::s2(dir, study, runs),
+        "s3" => sensitivity::s3(dir, study, runs),
+        "s4" => sensitivity::s4(dir, study, runs),
         _ => Err(unknown(name)),
     }
 }

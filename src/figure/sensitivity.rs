@@ -1,0 +1,651 @@
+//! S1–S4: how the piston scheme's numerical parameters shape a run (the supplement's
+//! "Confinement potential stiffness", "Steric potential stiffness" and "Attenuation
+//! parameter").
+//!
+//! The lid measures σ_top from the penetration of the filaments into its confinement
+//! potential (stiffness K_confine, pN/µm) and moves by δz = (σ_top − σ0)·S/(α·K_confine) per
+//! step: an integral controller of gain g = K_path/(α·K_confine) (K_path: stiffness of the
+//! network under the lid), stable only for g < 2 (`../shared/DESIGN.md`). A soft K_confine or
+//! a small α raises g, so some grid values may oscillate (bounded by `lid.max_step`) or stop
+//! on a numerical-health error: the sweep records such a run as failed, and the figures draw
+//! what it wrote before failing and name it in the legend and the caption.
+//!
+//! Three studies: `confinement` (K_confine × σ0: S1 at σ0 = 636.6 Pa, S2 at three stresses),
+//! `steric` (K_steric at 636.6 Pa: S3) and `attenuation` (α at 891.3 Pa: S4), each with
+//! independent seeds per run (derived from the master seed, `docs/sweep.md`).
+
+use super::csv::{f, opt, per_run};
+use super::panels::{column, hline};
+use super::study::{levels, options_for, Study, StudyRun};
+use super::{num, save, Comparison, Scale, Written};
+use crate::analysis::Table;
+use crate::plot::{Axis, Figure, Mark, Panel, Series};
+use std::path::Path;
+
+/// Stiffness of the lid's and the bottom's confinement potential (pN/µm), swept by S1, S2.
+pub const CONFINE: &str = "piston.confine_stiffness";
+/// Stiffness of the steric repulsion between filaments (pN/µm), swept by S3.
+pub const STERIC: &str = "steric.stiffness";
+/// The lid law's attenuation α (dimensionless), swept by S4.
+pub const ATTENUATION: &str = "lid.attenuation";
+/// The applied stress (Pa).
+const STRESS: &str = super::stress::KEY;
+
+/// σ0 of S1 and S3: 500 pN on the paper's S = 0.785 µm² (the paper's 637 Pa).
+pub const S1_STRESS: f64 = 636.6;
+/// σ0 of S4: 700 pN on S = 0.785 µm² (the paper's 891 Pa).
+pub const S4_STRESS: f64 = 891.3;
+
+/// One of three lists of grid values, by scale.
+fn by_scale(scale: Scale, smoke: &[&str], quick: &[&str], paper: &[&str]) -> Vec<String> {
+    match scale {
+        Scale::Smoke => smoke,
+        Scale::Quick => quick,
+        Scale::Paper => paper,
+    }
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+/// Replicates per grid point: 10 at paper scale (as S13 and Fig. 3), 1 below.
+fn replicates(scale: Scale) -> u64 {
+    match scale {
+        Scale::Paper => 10,
+        Scale::Quick | Scale::Smoke => 1,
+    }
+}
+
+fn sensitivity_study(
+    name: &'static str,
+    scale: Scale,
+    fixed: &[(&str, &str)],
+    grid: Vec<(String, Vec<String>)>,
+) -> Study {
+    let mut set = scale.set();
+    set.extend(fixed.iter().map(|(k, v)| (k.to_string(), v.to_string())));
+    Study {
+        name,
+        scale,
+        scene: super::stress::PISTON.into(),
+        seed: 2026,
+        replicates: replicates(scale),
+        set,
+        grid,
+        options: options_for(scale, scale.geometry().1),
+    }
+}
+
+/// The confinement sweep (S1, S2): K_confine × σ0 at K_steric = 5000 pN/µm, f_s = ∞. Paper:
+/// K_confine ∈ {50, 250, 1000, 2000, 4000} pN/µm (the paper's "50–2000" bracketed) × σ0 ∈
+/// {63.66, 636.6, 1273.2} Pa × 10 replicates = 150 runs of 15 s at R = 0.5 µm. Quick:
+/// {250, 1000, 4000} × the same three stresses × 1 = 9 runs. Smoke: {250, 4000} × {63.66,
+/// 636.6} Pa.
+pub fn confinement(scale: Scale) -> Study {
+    let k = by_scale(
+        scale,
+        &["250", "4000"],
+        &["250", "1000", "4000"],
+        &["50", "250", "1000", "2000", "4000"],
+    );
+    let s = by_scale(
+        scale,
+        &["63.66", "636.6"],
+        &["63.66", "636.6", "1273.2"],
+        &["63.66", "636.6", "1273.2"],
+    );
+    sensitivity_study(
+        "confinement",
+        scale,
+        &[(STERIC, "5000.0")],
+        vec![(CONFINE.into(), k), (STRESS.into(), s)],
+    )
+}
+
+/// The steric sweep (S3): K_steric at σ0 = 636.6 Pa, K_confine = 1000 pN/µm, f_s = ∞. Paper:
+/// {1250, 2500, 5000, 10000, 20000} pN/µm × 10 replicates; quick {1250, 5000, 20000} × 1;
+/// smoke {1250, 20000}.
+pub fn steric(scale: Scale) -> Study {
+    let k = by_scale(
+        scale,
+        &["1250", "20000"],
+        &["1250", "5000", "20000"],
+        &["1250", "2500", "5000", "10000", "20000"],
+    );
+    sensitivity_study(
+        "steric",
+        scale,
+        &[(STRESS, "636.6"), (CONFINE, "1000.0")],
+        vec![(STERIC.into(), k)],
+    )
+}
+
+/// The attenuation sweep (S4): α at σ0 = 891.3 Pa, K_confine = 1000 and K_steric = 5000
+/// pN/µm, f_s = ∞. Paper: α ∈ {0.25, 0.5, 1, 2, 4} × 10 replicates; quick {0.25, 0.5, 1} × 1;
+/// smoke {0.25, 1}.
+pub fn attenuation(scale: Scale) -> Study {
+    let a = by_scale(
+        scale,
+        &["0.25", "1"],
+        &["0.25", "0.5", "1"],
+        &["0.25", "0.5", "1", "2", "4"],
+    );
+    sensitivity_study(
+        "attenuation",
+        scale,
+        &[(STRESS, "891.3"), (CONFINE, "1000.0"), (STERIC, "5000.0")],
+        vec![(ATTENUATION.into(), a)],
+    )
+}
+
+/// What one run's time series says about the lid controller.
+#[derive(Debug, Clone, Copy)]
+struct Summary {
+    /// Time of the last sample (s): the run's length, or where a failed run stopped.
+    end: f64,
+    /// Lid height at the last sample (µm).
+    height: f64,
+    /// Mean and standard deviation of σ_top over the velocity window (Pa).
+    top: (f64, f64),
+    /// Mean and standard deviation of σ_bottom over the velocity window (Pa).
+    bottom: (f64, f64),
+    /// First sample time with σ_top ≥ σ0 (s).
+    reach: Option<f64>,
+}
+
+fn mean_sd(v: &[f64]) -> (f64, f64) {
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    (
+        m,
+        (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / n).sqrt(),
+    )
+}
+
+fn summarise(ts: &Table, window: (f64, f64), sigma0: f64) -> Option<Summary> {
+    let t = ts.column("time").ok()?;
+    let h = ts.column("height").ok()?;
+    let top = ts.column("lid_stress").ok()?;
+    let bottom = ts.column("bottom_stress").ok()?;
+    let inside = |c: &[f64]| -> Vec<f64> {
+        t.iter()
+            .zip(c)
+            .filter(|(t, _)| **t >= window.0 && **t <= window.1)
+            .map(|(_, v)| *v)
+            .collect()
+    };
+    Some(Summary {
+        end: *t.last()?,
+        height: *h.last()?,
+        top: mean_sd(&inside(top)),
+        bottom: mean_sd(&inside(bottom)),
+        reach: t.iter().zip(top).find(|(_, s)| **s >= sigma0).map(|p| *p.0),
+    })
+}
+
+/// σ0 of a run: swept, or the study's fixed value.
+fn stress_of(study: &Study, r: &StudyRun) -> f64 {
+    let s = r.param(STRESS);
+    if s.is_finite() {
+        s
+    } else {
+        study.fixed_f64(STRESS)
+    }
+}
+
+fn summary_of(study: &Study, r: &StudyRun) -> Option<Summary> {
+    let w = (study.options.window_start, study.options.window_end);
+    summarise(&r.timeseries().ok()?, w, stress_of(study, r))
+}
+
+/// The run drawn for each level of `key`: the first analysed replicate, else the first one
+/// whose time series can be read (a failed run, drawn up to where it stopped).
+fn drawn<'a>(runs: &[&'a StudyRun], key: &str) -> Vec<(f64, &'a StudyRun, Table)> {
+    let mut lv: Vec<f64> = runs.iter().map(|r| r.param(key)).collect();
+    lv.sort_by(f64::total_cmp);
+    lv.dedup();
+    lv.into_iter()
+        .filter_map(|v| {
+            let at = || runs.iter().filter(move |r| r.param(key) == v);
+            let run = at()
+                .find(|r| r.analysis.is_ok())
+                .or_else(|| at().find(|r| r.dir.join("timeseries.csv").exists()))?;
+            Some((v, *run, run.timeseries().ok()?))
+        })
+        .collect()
+}
+
+/// One line per drawn run of `col` against time, labelled by `label`, with "failed at t = …"
+/// for a run that stopped on an error.
+fn lines(
+    drawn: &[(f64, &StudyRun, Table)],
+    label: &dyn Fn(f64) -> String,
+    col: &str,
+) -> Vec<Series> {
+    drawn
+        .iter()
+        .enumerate()
+        .map(|(i, (v, run, ts))| {
+            let points = column(ts, col);
+            let mut l = label(*v);
+            if run.analysis.is_err() {
+                let end = points.last().map_or(f64::NAN, |p| p.0);
+                l.push_str(&format!(
+                    " — {} at t = {} s",
+                    short(&run.status(), 12),
+                    num(end)
+                ));
+            }
+            Series {
+                label: Some(l),
+                points,
+                mark: Mark::Line,
+                color: i + 1,
+            }
+        })
+        .collect()
+}
+
+fn short(s: &str, n: usize) -> String {
+    if s.chars().count() <= n {
+        s.to_string()
+    } else {
+        format!("{}…", s.chars().take(n).collect::<String>().trim_end())
+    }
+}
+
+/// A caption line naming each run that has no analysis and why, or nothing.
+fn failures(runs: &[&StudyRun], keys: &[(&str, &str)]) -> String {
+    let bad: Vec<String> = runs
+        .iter()
+        .filter(|r| r.analysis.is_err())
+        .map(|r| {
+            let at: Vec<String> = keys
+                .iter()
+                .map(|(label, k)| format!("{label} = {}", num(r.param(k))))
+                .collect();
+            format!(
+                "{} ({}): {}",
+                at.join(", "),
+                r.name,
+                short(&r.status(), 110)
+            )
+        })
+        .collect();
+    if bad.is_empty() {
+        String::new()
+    } else {
+        format!("\nNot analysed: {}.", bad.join("; "))
+    }
+}
+
+fn k_label(name: &'static str) -> impl Fn(f64) -> String {
+    move |v| format!("{name} = {} pN/µm", num(v))
+}
+
+fn alpha_label(v: f64) -> String {
+    format!("α = {}", num(v))
+}
+
+fn time_panel(title: &str, y: &str, mut series: Vec<Series>, target: Option<(f64, f64)>) -> Panel {
+    if let Some((s0, t_end)) = target {
+        series.push(hline(
+            s0,
+            0.0,
+            t_end,
+            Some(format!("target σ₀ = {} Pa", num(s0))),
+            0,
+        ));
+    }
+    Panel {
+        title: Some(title.into()),
+        x: Axis::linear("time t (s)"),
+        y: Axis::linear(y),
+        series,
+    }
+}
+
+/// The CSV of `runs`: their swept values, status and [`Summary`] (window statistics of
+/// σ_top and σ_bottom, where the run ended, its final height, v_s and when σ_top first
+/// reached σ0).
+fn table(study: &Study, runs: &[StudyRun], params: &[(&str, &str)]) -> super::csv::Csv {
+    per_run(
+        runs,
+        params,
+        &[
+            "end_time",
+            "final_height",
+            "v_s",
+            "sigma_top_mean",
+            "sigma_top_sd",
+            "sigma_bottom_mean",
+            "sigma_bottom_sd",
+            "first_time_sigma_top_at_target",
+        ],
+        |r| {
+            let s = summary_of(study, r);
+            let g = |pick: fn(&Summary) -> f64| opt(s.as_ref().map(pick));
+            vec![
+                g(|s| s.end),
+                g(|s| s.height),
+                opt(r.analysis.as_ref().ok().map(|a| a.v_s)),
+                g(|s| s.top.0),
+                g(|s| s.top.1),
+                g(|s| s.bottom.0),
+                g(|s| s.bottom.1),
+                s.and_then(|s| s.reach).map_or_else(String::new, f),
+            ]
+        },
+    )
+}
+
+/// Per level of `key` over the analysed runs: the mean of `value` over replicates.
+fn level_means(
+    study: &Study,
+    runs: &[&StudyRun],
+    key: &str,
+    value: fn(&Summary) -> f64,
+) -> Vec<(f64, f64)> {
+    let owned: Vec<StudyRun> = runs.iter().map(|r| (*r).clone()).collect();
+    levels(&owned, key)
+        .into_iter()
+        .filter_map(|v| {
+            let x: Vec<f64> = runs
+                .iter()
+                .filter(|r| r.param(key) == v && r.analysis.is_ok())
+                .filter_map(|r| summary_of(study, r).map(|s| value(&s)))
+                .filter(|x| x.is_finite())
+                .collect();
+            (!x.is_empty()).then(|| (v, mean_sd(&x).0))
+        })
+        .collect()
+}
+
+/// (max − min)/mean of the final heights' level means over the grid of `key`.
+fn height_range(
+    study: &Study,
+    runs: &[&StudyRun],
+    key: &str,
+    what: &str,
+    paper: &str,
+) -> Comparison {
+    let m = level_means(study, runs, key, |s| s.height);
+    let ours = (m.len() >= 2).then(|| {
+        let v: Vec<f64> = m.iter().map(|p| p.1).collect();
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(*x), b.max(*x))
+            });
+        (hi - lo) / mean_sd(&v).0
+    });
+    Comparison {
+        quantity: format!("(max − min)/mean of h(T) over {what}"),
+        ours: ours.map(|x| (x, [f64::NAN, f64::NAN])),
+        how: match ours {
+            Some(_) => format!(
+                "{} grid values, each the mean over its analysed replicates; no interval",
+                m.len()
+            ),
+            None => format!("{} grid value(s) with an analysed run: need 2", m.len()),
+        },
+        paper: paper.into(),
+        theory: "–".into(),
+    }
+}
+
+fn with_stress(runs: &[StudyRun], s0: f64) -> Vec<&StudyRun> {
+    runs.iter().filter(|r| r.param(STRESS) == s0).collect()
+}
+
+/// S1: σ_top(t) and σ_bottom(t) for each K_confine at σ0 = 636.6 Pa, with the target σ0.
+pub fn s1(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, String> {
+    let at = with_stress(runs, S1_STRESS);
+    if at.is_empty() {
+        return Err(format!("s1: no run at σ0 = {S1_STRESS} Pa"));
+    }
+    let d = drawn(&at, CONFINE);
+    let t_end = study.fixed_f64("run.duration");
+    let label = k_label("K_confine");
+    let fig = Figure {
+        panels: vec![
+            time_panel(
+                "(A) lid stress from the penetration into the lid",
+                "lid stress σ_top (Pa)",
+                lines(&d, &label, "lid_stress"),
+                Some((S1_STRESS, t_end)),
+            ),
+            time_panel(
+                "(B) bottom stress from the penetration into the base",
+                "bottom stress σ_bottom (Pa)",
+                lines(&d, &label, "bottom_stress"),
+                Some((S1_STRESS, t_end)),
+            ),
+        ],
+        columns: 2,
+        panel_size: (900, 640),
+        caption: Some(format!(
+            "Fig. S1, σ₀ = {} Pa, f_s = ∞, K_steric = 5000 pN/µm; one run per K_confine (the \
+             first analysed replicate).\n{}{}",
+            num(S1_STRESS),
+            study.caption(runs),
+            failures(&at, &[("K_confine", CONFINE)])
+        )),
+    };
+    let owned: Vec<StudyRun> = at.iter().map(|r| (*r).clone()).collect();
+    let csv = table(
+        study,
+        &owned,
+        &[("confine_stiffness", CONFINE), ("stress", STRESS)],
+    );
+    let sd = level_means(study, &at, CONFINE, |s| s.top.1);
+    let cmp = vec![Comparison {
+        quantity: format!(
+            "sd of σ_top in the v_s window, largest over smallest K_confine (σ0 = {} Pa)",
+            num(S1_STRESS)
+        ),
+        ours: (sd.len() >= 2 && sd[0].1 > 0.0)
+            .then(|| (sd[sd.len() - 1].1 / sd[0].1, [f64::NAN, f64::NAN])),
+        how: format!(
+            "K_confine = {} against {} pN/µm, each the mean over its analysed replicates; no \
+             interval",
+            sd.last().map_or("–".into(), |p| num(p.0)),
+            sd.first().map_or("–".into(), |p| num(p.0))
+        ),
+        paper: "> 1 (a stiffer potential fluctuates more)".into(),
+        theory: "–".into(),
+    }];
+    save(dir, "s1", &fig, &csv, cmp)
+}
+
+/// S2: h(t) for each K_confine at each σ0 of the confinement study (highest stress first).
+pub fn s2(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, String> {
+    let mut stresses = levels(runs, STRESS);
+    stresses.reverse();
+    let label = k_label("K_confine");
+    let panels: Vec<Panel> = stresses
+        .iter()
+        .enumerate()
+        .map(|(i, s0)| {
+            let d = drawn(&with_stress(runs, *s0), CONFINE);
+            time_panel(
+                &format!("({}) σ₀ = {} Pa", (b'A' + i as u8) as char, num(*s0)),
+                "height h (µm)",
+                lines(&d, &label, "height"),
+                None,
+            )
+        })
+        .collect();
+    let all: Vec<&StudyRun> = runs.iter().collect();
+    let columns = panels.len().max(1);
+    let fig = Figure {
+        panels,
+        columns,
+        panel_size: (800, 640),
+        caption: Some(format!(
+            "Fig. S2, f_s = ∞, K_steric = 5000 pN/µm; one run per K_confine and σ₀ (the first \
+             analysed replicate).\n{}{}",
+            study.caption(runs),
+            failures(&all, &[("K_confine", CONFINE), ("σ₀", STRESS)])
+        )),
+    };
+    let csv = table(
+        study,
+        runs,
+        &[("confine_stiffness", CONFINE), ("stress", STRESS)],
+    );
+    let top = stresses.first().copied().unwrap_or(f64::NAN);
+    let cmp = vec![height_range(
+        study,
+        &with_stress(runs, top),
+        CONFINE,
+        &format!("K_confine at σ0 = {} Pa", num(top)),
+        "small for K_confine in 50–2000 pN/µm at high stress",
+    )];
+    save(dir, "s2", &fig, &csv, cmp)
+}
+
+/// S3 (K_steric) or S4 (α): (A) h(t), as in the paper, and (B) σ_top(t) with the target σ0,
+/// which shows whether the lid controller settles or oscillates.
+fn one_key(
+    name: &str,
+    dir: &Path,
+    study: &Study,
+    runs: &[StudyRun],
+    key: (&str, &str),
+    label: &dyn Fn(f64) -> String,
+    lead: &str,
+    paper: &str,
+) -> Result<Written, String> {
+    let all: Vec<&StudyRun> = runs.iter().collect();
+    let d = drawn(&all, key.1);
+    let s0 = study.fixed_f64(STRESS);
+    let fig = Figure {
+        panels: vec![
+            time_panel(
+                "(A) network height",
+                "height h (µm)",
+                lines(&d, label, "height"),
+                None,
+            ),
+            time_panel(
+                "(B) lid stress from the penetration into the lid",
+                "lid stress σ_top (Pa)",
+                lines(&d, label, "lid_stress"),
+                Some((s0, study.fixed_f64("run.duration"))),
+            ),
+        ],
+        columns: 2,
+        panel_size: (900, 640),
+        caption: Some(format!(
+            "Fig. {}, σ₀ = {} Pa, f_s = ∞, {lead}; one run per value (the first analysed \
+             replicate).\n{}{}",
+            name.to_uppercase(),
+            num(s0),
+            study.caption(runs),
+            failures(&all, &[key])
+        )),
+    };
+    let csv = table(study, runs, &[key]);
+    let short_name = key.1.rsplit('.').next().unwrap_or(key.1);
+    let cmp = vec![height_range(study, &all, key.1, short_name, paper)];
+    save(dir, name, &fig, &csv, cmp)
+}
+
+/// S3: h(t) and σ_top(t) for each K_steric at σ0 = 636.6 Pa, K_confine = 1000 pN/µm.
+pub fn s3(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, String> {
+    one_key(
+        "s3",
+        dir,
+        study,
+        runs,
+        ("steric_stiffness", STERIC),
+        &k_label("K_steric"),
+        "K_confine = 1000 pN/µm",
+        "h(t) depends on K_steric; 5000 pN/µm a compromise (not quantified)",
+    )
+}
+
+/// S4: h(t) and σ_top(t) for each α at σ0 = 891.3 Pa (α·K_confine sets the lid's gain).
+pub fn s4(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, String> {
+    one_key(
+        "s4",
+        dir,
+        study,
+        runs,
+        ("attenuation", ATTENUATION),
+        &alpha_label,
+        "K_confine = 1000, K_steric = 5000 pN/µm; the lid's gain is K_path/(α·K_confine), \
+         stable below 2",
+        "α does not impact the behaviour",
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_studies_are_valid_sweeps_that_cover_s1_and_s2() {
+        for scale in [Scale::Smoke, Scale::Quick, Scale::Paper] {
+            // every grid point is a valid scene (each key at each of its values, the others
+            // at their first)
+            for s in [confinement(scale), steric(scale), attenuation(scale)] {
+                for (key, values) in &s.grid {
+                    for v in values {
+                        let mut o: Vec<String> =
+                            s.set.iter().map(|(k, v)| format!("{k}={v}")).collect();
+                        o.extend(
+                            s.grid.iter().map(|(k, vs)| {
+                                format!("{k}={}", if k == key { v } else { &vs[0] })
+                            }),
+                        );
+                        crate::scene::Scene::from_toml_with_overrides(&s.scene, s.name, &o)
+                            .unwrap_or_else(|e| panic!("{} {}: {e}", s.name, scale.name()));
+                    }
+                }
+            }
+            // S1's stress is in the confinement grid, and the paper's K_confine = 1000 lies
+            // inside the grid's range
+            let c = confinement(scale);
+            let grid = |k: &str| -> Vec<f64> {
+                c.grid
+                    .iter()
+                    .find(|g| g.0 == k)
+                    .unwrap()
+                    .1
+                    .iter()
+                    .map(|v| v.parse().unwrap())
+                    .collect()
+            };
+            assert!(grid(STRESS).contains(&S1_STRESS));
+            let k = grid(CONFINE);
+            assert!(k[0] < 1000.0 && *k.last().unwrap() > 1000.0, "{k:?}");
+        }
+        assert_eq!(confinement(Scale::Paper).runs(), 150);
+    }
+
+    #[test]
+    fn window_statistics_and_first_crossing() {
+        let dir = std::env::temp_dir().join(format!("actinet-sens-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("ts.csv");
+        std::fs::write(
+            &p,
+            "time,height,lid_stress,bottom_stress\n0,0.1,0,0\n1,0.2,10,4\n2,0.3,30,6\n3,0.5,10,8\n",
+        )
+        .unwrap();
+        let t = Table::read(&p).unwrap();
+        let s = summarise(&t, (1.0, 3.0), 25.0).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!((s.end, s.height), (3.0, 0.5));
+        // σ_top over [1, 3] s: 10, 30, 10 → mean 50/3, sd √(200/9)
+        assert!((s.top.0 - 50.0 / 3.0).abs() < 1e-12);
+        assert!((s.top.1 - (200.0f64 / 9.0).sqrt()).abs() < 1e-12);
+        assert_eq!(s.bottom.0, 6.0);
+        assert_eq!(s.reach, Some(2.0));
+    }
+}
