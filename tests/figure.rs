@@ -164,3 +164,128 @@ fn an_unknown_figure_or_scale_is_an_error_naming_the_choices() {
         "nothing is written before the arguments are checked"
     );
 }
+
+/// Columns of a figure CSV by name.
+fn col(csv: &[Vec<String>], name: &str) -> usize {
+    csv[0]
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name:?} in {:?}", csv[0]))
+}
+
+/// (time, lid_stress) of a run's timeseries.csv.
+fn lid_stress(run: &Path) -> Vec<(f64, f64)> {
+    let ts = rows(&run.join("timeseries.csv"));
+    let (t, s) = (col(&ts, "time"), col(&ts, "lid_stress"));
+    ts[1..]
+        .iter()
+        .map(|r| (r[t].parse().unwrap(), r[s].parse().unwrap()))
+        .collect()
+}
+
+/// S1–S4 at the smoke scale (8 runs of 0.6 s at R = 0.12 µm, about 20–40 s on the project's
+/// 2-core machine): S1 and S2 share the confinement study (S2 runs nothing new), every figure
+/// writes PNG, SVG and a CSV with one row per grid value, whose window statistics are those
+/// of the runs' own time series; the lid never sinks below its initial height, rises further
+/// under the lower stress, and the grid values give different curves.
+#[test]
+fn s1_to_s4_at_smoke_scale_cover_their_grids_and_s2_reuses_s1s_runs() {
+    let dir = TempDir::new("s1s4");
+    let out = dir.0.to_str().unwrap();
+    let run = |name: &str| {
+        let o = actinet(&[
+            "figure", name, "--out", out, "--scale", "smoke", "--jobs", "2",
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{name}: {err}");
+        err
+    };
+    for name in ["s1", "s2", "s3", "s4"] {
+        let err = run(name);
+        if name == "s2" {
+            assert!(err.contains("4 completed (4 already done)"), "{err}");
+        }
+        let png = std::fs::read(dir.0.join(format!("{name}.png"))).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+        assert!(png.len() > 30_000, "{name}.png of {} bytes", png.len());
+        let svg = std::fs::read_to_string(dir.0.join(format!("{name}.svg"))).unwrap();
+        for text in [
+            "time t (s)",
+            "smoke scale: R = 0.12 µm, T = 0.6 s",
+            "master seed 2026",
+        ] {
+            assert!(svg.contains(text), "{text:?} not in {name}.svg");
+        }
+    }
+
+    // the grid of each figure, one CSV row per value, each with its own run
+    let expect: [(&str, &str, &[&str]); 4] = [
+        ("s1", "confine_stiffness", &["250", "4000"]),
+        ("s2", "confine_stiffness", &["250", "250", "4000", "4000"]),
+        ("s3", "steric_stiffness", &["1250", "20000"]),
+        ("s4", "attenuation", &["0.25", "1"]),
+    ];
+    let study = |name| match name {
+        "s1" | "s2" => "confinement",
+        "s3" => "steric",
+        _ => "attenuation",
+    };
+    for (name, key, values) in expect {
+        let csv = rows(&dir.0.join(format!("{name}.csv")));
+        let k = col(&csv, key);
+        let mut got: Vec<&str> = csv[1..].iter().map(|r| r[k].as_str()).collect();
+        got.sort_by(|a, b| a.parse::<f64>().unwrap().total_cmp(&b.parse().unwrap()));
+        assert_eq!(got, values, "{name}: one row per grid point");
+        let (status, end, h) = (
+            col(&csv, "status"),
+            col(&csv, "end_time"),
+            col(&csv, "final_height"),
+        );
+        let (mean, sd) = (col(&csv, "sigma_top_mean"), col(&csv, "sigma_top_sd"));
+        let mut means = Vec::new();
+        for r in &csv[1..] {
+            assert_eq!(r[status], "completed", "{name}: {r:?}");
+            assert_eq!(r[end], "0.6", "a completed run ends at T");
+            // the lid law never lets the lid sink below its initial height 0.1 µm
+            assert!(r[h].parse::<f64>().unwrap() >= 0.1 - 1e-12, "{name}: {r:?}");
+            // σ_top's window mean and sd are those of the run's own samples in [0.4, 0.6] s
+            let s: Vec<f64> = lid_stress(&dir.0.join(study(name)).join("runs").join(&r[0]))
+                .into_iter()
+                .filter(|(t, _)| (0.4..=0.6).contains(t))
+                .map(|p| p.1)
+                .collect();
+            let m = s.iter().sum::<f64>() / s.len() as f64;
+            let v = s.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / s.len() as f64;
+            let (gm, gs): (f64, f64) = (r[mean].parse().unwrap(), r[sd].parse().unwrap());
+            assert!(
+                (gm - m).abs() <= 1e-9 * m.abs().max(1.0),
+                "{name}: {gm} vs {m}"
+            );
+            assert!((gs - v.sqrt()).abs() <= 1e-9 * gs.max(1.0), "{name}: {gs}");
+            assert!(gm > 0.0, "{name}: the network presses on the lid: {r:?}");
+            means.push(gm);
+        }
+        // different grid values, different runs: the lid stress differs
+        means.sort_by(f64::total_cmp);
+        means.dedup();
+        assert_eq!(means.len(), csv.len() - 1, "{name}: {means:?}");
+    }
+
+    // S2: at each K_confine the lid ends higher under 63.66 Pa than under 636.6 Pa
+    let csv = rows(&dir.0.join("s2.csv"));
+    let (k, s, h) = (
+        col(&csv, "confine_stiffness"),
+        col(&csv, "stress"),
+        col(&csv, "final_height"),
+    );
+    for kc in ["250", "4000"] {
+        let at = |s0: &str| -> f64 {
+            csv[1..].iter().find(|r| r[k] == kc && r[s] == s0).unwrap()[h]
+                .parse()
+                .unwrap()
+        };
+        assert!(at("63.66") > at("636.6"), "K_confine = {kc}");
+    }
+    let svg = std::fs::read_to_string(dir.0.join("s1.svg")).unwrap();
+    assert!(svg.contains("target σ₀ = 637 Pa") && svg.contains("K_confine = 4000 pN/µm"));
+}

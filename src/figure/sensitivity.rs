@@ -219,7 +219,7 @@ fn drawn<'a>(runs: &[&'a StudyRun], key: &str) -> Vec<(f64, &'a StudyRun, Table)
 }
 
 /// One line per drawn run of `col` against time, labelled by `label`, with "failed at t = …"
-/// for a run that stopped on an error.
+/// for a run that stopped on an error (the caption gives the error).
 fn lines(
     drawn: &[(f64, &StudyRun, Table)],
     label: &dyn Fn(f64) -> String,
@@ -233,11 +233,11 @@ fn lines(
             let mut l = label(*v);
             if run.analysis.is_err() {
                 let end = points.last().map_or(f64::NAN, |p| p.0);
-                l.push_str(&format!(
-                    " — {} at t = {} s",
-                    short(&run.status(), 12),
-                    num(end)
-                ));
+                if run.status().starts_with("failed") {
+                    l.push_str(&format!(" — failed at t = {} s", num(end)));
+                } else {
+                    l.push_str(" — not analysed");
+                }
             }
             Series {
                 label: Some(l),
@@ -508,6 +508,22 @@ pub fn s2(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Strin
     save(dir, "s2", &fig, &csv, cmp)
 }
 
+/// The swept key of S3 or S4 and how its figure names it.
+struct OneKey<'a> {
+    /// CSV column.
+    column: &'a str,
+    /// Swept scene key.
+    key: &'a str,
+    /// Symbol for captions.
+    symbol: &'a str,
+    /// Legend entry of a value.
+    label: &'a dyn Fn(f64) -> String,
+    /// The fixed parameters, for the caption.
+    lead: &'a str,
+    /// What the paper says, for REPRODUCTION.md.
+    paper: &'a str,
+}
+
 /// S3 (K_steric) or S4 (α): (A) h(t), as in the paper, and (B) σ_top(t) with the target σ0,
 /// which shows whether the lid controller settles or oscillates.
 fn one_key(
@@ -515,73 +531,69 @@ fn one_key(
     dir: &Path,
     study: &Study,
     runs: &[StudyRun],
-    key: (&str, &str),
-    label: &dyn Fn(f64) -> String,
-    lead: &str,
-    paper: &str,
+    k: OneKey,
 ) -> Result<Written, String> {
     let all: Vec<&StudyRun> = runs.iter().collect();
-    let d = drawn(&all, key.1);
+    let d = drawn(&all, k.key);
     let s0 = study.fixed_f64(STRESS);
     let fig = Figure {
         panels: vec![
             time_panel(
                 "(A) network height",
                 "height h (µm)",
-                lines(&d, label, "height"),
+                lines(&d, k.label, "height"),
                 None,
             ),
             time_panel(
                 "(B) lid stress from the penetration into the lid",
                 "lid stress σ_top (Pa)",
-                lines(&d, label, "lid_stress"),
+                lines(&d, k.label, "lid_stress"),
                 Some((s0, study.fixed_f64("run.duration"))),
             ),
         ],
         columns: 2,
         panel_size: (900, 640),
         caption: Some(format!(
-            "Fig. {}, σ₀ = {} Pa, f_s = ∞, {lead}; one run per value (the first analysed \
+            "Fig. {}, σ₀ = {} Pa, f_s = ∞, {}; one run per value (the first analysed \
              replicate).\n{}{}",
             name.to_uppercase(),
             num(s0),
+            k.lead,
             study.caption(runs),
-            failures(&all, &[key])
+            failures(&all, &[(k.symbol, k.key)])
         )),
     };
-    let csv = table(study, runs, &[key]);
-    let short_name = key.1.rsplit('.').next().unwrap_or(key.1);
-    let cmp = vec![height_range(study, &all, key.1, short_name, paper)];
+    let csv = table(study, runs, &[(k.column, k.key)]);
+    let cmp = vec![height_range(study, &all, k.key, k.symbol, k.paper)];
     save(dir, name, &fig, &csv, cmp)
 }
 
 /// S3: h(t) and σ_top(t) for each K_steric at σ0 = 636.6 Pa, K_confine = 1000 pN/µm.
 pub fn s3(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, String> {
-    one_key(
-        "s3",
-        dir,
-        study,
-        runs,
-        ("steric_stiffness", STERIC),
-        &k_label("K_steric"),
-        "K_confine = 1000 pN/µm",
-        "h(t) depends on K_steric; 5000 pN/µm a compromise (not quantified)",
-    )
+    let label = k_label("K_steric");
+    let k = OneKey {
+        column: "steric_stiffness",
+        key: STERIC,
+        symbol: "K_steric",
+        label: &label,
+        lead: "K_confine = 1000 pN/µm",
+        paper: "h(t) depends on K_steric; 5000 pN/µm a compromise (not quantified)",
+    };
+    one_key("s3", dir, study, runs, k)
 }
 
 /// S4: h(t) and σ_top(t) for each α at σ0 = 891.3 Pa (α·K_confine sets the lid's gain).
 pub fn s4(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, String> {
-    one_key(
-        "s4",
-        dir,
-        study,
-        runs,
-        ("attenuation", ATTENUATION),
-        &alpha_label,
-        "K_confine = 1000, K_steric = 5000 pN/µm; the lid's gain is K_path/(α·K_confine), \
-         stable below 2",
-        "α does not impact the behaviour",
-    )
+    let k = OneKey {
+        column: "attenuation",
+        key: ATTENUATION,
+        symbol: "α",
+        label: &alpha_label,
+        lead: "K_confine = 1000, K_steric = 5000 pN/µm; the lid's gain is K_path/(α·K_confine), \
+               stable below 2",
+        paper: "α does not impact the behaviour",
+    };
+    one_key("s4", dir, study, runs, k)
 }
 
 #[cfg(test)]
@@ -642,10 +654,55 @@ mod tests {
         let s = summarise(&t, (1.0, 3.0), 25.0).unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
         assert_eq!((s.end, s.height), (3.0, 0.5));
-        // σ_top over [1, 3] s: 10, 30, 10 → mean 50/3, sd √(200/9)
+        // σ_top over [1, 3] s: 10, 30, 10 → mean 50/3, sd √((400 + 1600 + 400)/27) = √(800/9)
         assert!((s.top.0 - 50.0 / 3.0).abs() < 1e-12);
-        assert!((s.top.1 - (200.0f64 / 9.0).sqrt()).abs() < 1e-12);
+        assert!((s.top.1 - (800.0f64 / 9.0).sqrt()).abs() < 1e-12);
         assert_eq!(s.bottom.0, 6.0);
         assert_eq!(s.reach, Some(2.0));
+    }
+
+    #[test]
+    fn a_failed_run_is_drawn_up_to_where_it_stopped_and_named() {
+        // two runs that stopped on a numerical-health error, one after 0.02 s and one after
+        // 0.03 s: the figure is still drawn, from what they wrote
+        let dir = std::env::temp_dir().join(format!("actinet-sens-fail-{}", std::process::id()));
+        let study = attenuation(Scale::Smoke);
+        let runs: Vec<StudyRun> = [(0.25, 2usize), (1.0, 3)]
+            .iter()
+            .map(|&(a, n)| {
+                let name = format!("lid.attenuation={a}_rep0");
+                let run = dir.join("attenuation/runs").join(&name);
+                std::fs::create_dir_all(&run).unwrap();
+                let mut ts = String::from("time,height,lid_stress,bottom_stress\n");
+                for i in 0..=n {
+                    let t = i as f64 * 0.01;
+                    ts.push_str(&format!("{t},{},{},{}\n", 0.1 + t, 900.0 * a * t, 5.0));
+                }
+                std::fs::write(run.join("timeseries.csv"), ts).unwrap();
+                StudyRun {
+                    name,
+                    seed: 1,
+                    replicate: 0,
+                    params: vec![(ATTENUATION.into(), a.to_string())],
+                    dir: run,
+                    analysis: Err("failed: lid oscillates: step 60 exceeds max_step".into()),
+                }
+            })
+            .collect();
+        let w = s4(&dir, &study, &runs).unwrap();
+        let csv = std::fs::read_to_string(&w.csv).unwrap();
+        let svg = std::fs::read_to_string(&w.svg).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines.len(), 3, "{csv}");
+        assert!(lines[1].contains(",failed: lid oscillates"), "{}", lines[1]);
+        let end = |l: &str| l.split(',').nth(5).unwrap().parse::<f64>().unwrap();
+        assert_eq!((end(lines[1]), end(lines[2])), (0.02, 0.03), "end_time");
+        assert!(svg.contains("α = 0.25 — failed at t = 0.02 s"), "legend");
+        assert!(svg.contains("Not analysed: α = 0.25"), "caption");
+        assert!(
+            w.comparisons[0].ours.is_none(),
+            "no analysed run: no estimate"
+        );
     }
 }
