@@ -265,7 +265,7 @@ fn failures(runs: &[&StudyRun], keys: &[(&str, &str)]) -> String {
         .map(|r| {
             let at: Vec<String> = keys
                 .iter()
-                .map(|(label, k)| format!("{label} = {}", num(r.param(k))))
+                .map(|(label, k)| format!("{label} = {}", r.param(k)))
                 .collect();
             format!(
                 "{} ({}): {}",
@@ -282,12 +282,13 @@ fn failures(runs: &[&StudyRun], keys: &[(&str, &str)]) -> String {
     }
 }
 
+/// Legend entry of a stiffness grid value, written as in the grid (20000, not 2.00e4).
 fn k_label(name: &'static str) -> impl Fn(f64) -> String {
-    move |v| format!("{name} = {} pN/µm", num(v))
+    move |v| format!("{name} = {v} pN/µm")
 }
 
 fn alpha_label(v: f64) -> String {
-    format!("α = {}", num(v))
+    format!("α = {v}")
 }
 
 fn time_panel(title: &str, y: &str, mut series: Vec<Series>, target: Option<(f64, f64)>) -> Panel {
