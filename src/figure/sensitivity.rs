@@ -282,6 +282,46 @@ fn failures(runs: &[&StudyRun], keys: &[(&str, &str)]) -> String {
     }
 }
 
+/// The drawn runs as ("SYMBOL = value" + `suffix`, time series), for [`resting`].
+fn named<'a>(
+    drawn: &'a [(f64, &StudyRun, Table)],
+    symbol: &str,
+    suffix: &str,
+) -> Vec<(String, &'a Table)> {
+    drawn
+        .iter()
+        .map(|(v, _, ts)| (format!("{symbol} = {v}{suffix}"), ts))
+        .collect()
+}
+
+/// The lid's initial height of the study (µm).
+fn h0(study: &Study) -> f64 {
+    study.fixed_f64("piston.initial_height")
+}
+
+/// A caption line naming the drawn runs whose lid never rose above its initial height `h0`
+/// (µm), or nothing: σ_top never exceeded σ0 there, so the lid law (and α, K_confine's part in
+/// it) had nothing to act on before the run ended.
+fn resting(drawn: &[(String, &Table)], h0: f64) -> String {
+    let flat: Vec<&str> = drawn
+        .iter()
+        .filter(|(_, ts)| {
+            ts.column("height")
+                .is_ok_and(|h| h.iter().all(|h| *h <= h0 + 1e-9))
+        })
+        .map(|(what, _)| what.as_str())
+        .collect();
+    if flat.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "\nThe lid stayed at its initial h = {h0} µm at every sample (σ_top below σ₀) at {}: \
+             the run ends before the network can hold σ₀, so the lid law had nothing to act on.",
+            flat.join("; ")
+        )
+    }
+}
+
 /// Legend entry of a stiffness grid value, written as in the grid (20000, not 2.00e4).
 fn k_label(name: &'static str) -> impl Fn(f64) -> String {
     move |v| format!("{name} = {v} pN/µm")
@@ -430,10 +470,11 @@ pub fn s1(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Strin
         panel_size: (900, 640),
         caption: Some(format!(
             "Fig. S1, σ₀ = {} Pa, f_s = ∞, K_steric = 5000 pN/µm; one run per K_confine (the \
-             first analysed replicate).\n{}{}",
+             first analysed replicate).\n{}{}{}",
             num(S1_STRESS),
             study.caption(runs),
-            failures(&at, &[("K_confine", CONFINE)])
+            failures(&at, &[("K_confine", CONFINE)]),
+            resting(&named(&d, "K_confine", ""), h0(study))
         )),
     };
     let owned: Vec<StudyRun> = at.iter().map(|r| (*r).clone()).collect();
@@ -467,15 +508,23 @@ pub fn s2(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Strin
     let mut stresses = levels(runs, STRESS);
     stresses.reverse();
     let label = k_label("K_confine");
-    let panels: Vec<Panel> = stresses
+    let per: Vec<(f64, Vec<(f64, &StudyRun, Table)>)> = stresses
+        .iter()
+        .map(|s0| (*s0, drawn(&with_stress(runs, *s0), CONFINE)))
+        .collect();
+    let flat: Vec<(String, &Table)> = per
+        .iter()
+        .flat_map(|(s0, d)| named(d, "K_confine", &format!(", σ₀ = {s0} Pa")))
+        .collect();
+    let rest = resting(&flat, h0(study));
+    let panels: Vec<Panel> = per
         .iter()
         .enumerate()
-        .map(|(i, s0)| {
-            let d = drawn(&with_stress(runs, *s0), CONFINE);
+        .map(|(i, (s0, d))| {
             time_panel(
                 &format!("({}) σ₀ = {} Pa", (b'A' + i as u8) as char, num(*s0)),
                 "height h (µm)",
-                lines(&d, &label, "height"),
+                lines(d, &label, "height"),
                 None,
             )
         })
@@ -488,7 +537,7 @@ pub fn s2(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Strin
         panel_size: (800, 640),
         caption: Some(format!(
             "Fig. S2, f_s = ∞, K_steric = 5000 pN/µm; one run per K_confine and σ₀ (the first \
-             analysed replicate).\n{}{}",
+             analysed replicate).\n{}{}{rest}",
             study.caption(runs),
             failures(&all, &[("K_confine", CONFINE), ("σ₀", STRESS)])
         )),
@@ -556,12 +605,13 @@ fn one_key(
         panel_size: (900, 640),
         caption: Some(format!(
             "Fig. {}, σ₀ = {} Pa, f_s = ∞, {}; one run per value (the first analysed \
-             replicate).\n{}{}",
+             replicate).\n{}{}{}",
             name.to_uppercase(),
             num(s0),
             k.lead,
             study.caption(runs),
-            failures(&all, &[(k.symbol, k.key)])
+            failures(&all, &[(k.symbol, k.key)]),
+            resting(&named(&d, k.symbol, ""), h0(study))
         )),
     };
     let csv = table(study, runs, &[(k.column, k.key)]);
@@ -660,6 +710,9 @@ mod tests {
         assert!((s.top.1 - (800.0f64 / 9.0).sqrt()).abs() < 1e-12);
         assert_eq!(s.bottom.0, 6.0);
         assert_eq!(s.reach, Some(2.0));
+        // that lid rose from 0.1 µm: not named as resting; one pinned at 0.1 µm is
+        assert_eq!(resting(&[("α = 1".into(), &t)], 0.1), "");
+        assert!(resting(&[("α = 1".into(), &t)], 0.5).contains("at α = 1:"));
     }
 
     #[test]
