@@ -201,9 +201,12 @@ fn summary_of(study: &Study, r: &StudyRun) -> Option<Summary> {
     summarise(&r.timeseries().ok()?, w, stress_of(study, r))
 }
 
+/// A grid value, the run drawn for it and its time series.
+type Drawn<'a> = (f64, &'a StudyRun, Table);
+
 /// The run drawn for each level of `key`: the first analysed replicate, else the first one
 /// whose time series can be read (a failed run, drawn up to where it stopped).
-fn drawn<'a>(runs: &[&'a StudyRun], key: &str) -> Vec<(f64, &'a StudyRun, Table)> {
+fn drawn<'a>(runs: &[&'a StudyRun], key: &str) -> Vec<Drawn<'a>> {
     let mut lv: Vec<f64> = runs.iter().map(|r| r.param(key)).collect();
     lv.sort_by(f64::total_cmp);
     lv.dedup();
@@ -220,11 +223,7 @@ fn drawn<'a>(runs: &[&'a StudyRun], key: &str) -> Vec<(f64, &'a StudyRun, Table)
 
 /// One line per drawn run of `col` against time, labelled by `label`, with "failed at t = …"
 /// for a run that stopped on an error (the caption gives the error).
-fn lines(
-    drawn: &[(f64, &StudyRun, Table)],
-    label: &dyn Fn(f64) -> String,
-    col: &str,
-) -> Vec<Series> {
+fn lines(drawn: &[Drawn], label: &dyn Fn(f64) -> String, col: &str) -> Vec<Series> {
     drawn
         .iter()
         .enumerate()
@@ -283,11 +282,7 @@ fn failures(runs: &[&StudyRun], keys: &[(&str, &str)]) -> String {
 }
 
 /// The drawn runs as ("SYMBOL = value" + `suffix`, time series), for [`resting`].
-fn named<'a>(
-    drawn: &'a [(f64, &StudyRun, Table)],
-    symbol: &str,
-    suffix: &str,
-) -> Vec<(String, &'a Table)> {
+fn named<'a>(drawn: &'a [Drawn], symbol: &str, suffix: &str) -> Vec<(String, &'a Table)> {
     drawn
         .iter()
         .map(|(v, _, ts)| (format!("{symbol} = {v}{suffix}"), ts))
@@ -508,7 +503,7 @@ pub fn s2(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Strin
     let mut stresses = levels(runs, STRESS);
     stresses.reverse();
     let label = k_label("K_confine");
-    let per: Vec<(f64, Vec<(f64, &StudyRun, Table)>)> = stresses
+    let per: Vec<(f64, Vec<Drawn>)> = stresses
         .iter()
         .map(|s0| (*s0, drawn(&with_stress(runs, *s0), CONFINE)))
         .collect();
