@@ -96,7 +96,10 @@ pub fn render(
             ));
         }
     }
-    s.push_str("\n`fig2.csv` lists the flux ρ_s·v_s of every run.\n\n");
+    if written.iter().any(|w| w.name == "fig2") {
+        s.push_str("\n`fig2.csv` lists the flux ρ_s·v_s of every run.\n");
+    }
+    s.push('\n');
     s.push_str(
         "## Cost\n\n| study | runs | sum of the runs' wall times | wall time of this command | \
          single-core estimate |\n|---|---|---|---|---|\n",

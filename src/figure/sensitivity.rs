@@ -409,7 +409,10 @@ fn height_range(
     paper: &str,
 ) -> Comparison {
     let m = level_means(study, runs, key, |s| s.height);
-    let ours = (m.len() >= 2).then(|| {
+    // the lid never left its initial height in any analysed run: the parameter had nothing to
+    // act on, and a range of 0 would read as "no effect"
+    let pinned = m.iter().all(|p| p.1 <= h0(study) + 1e-9);
+    let ours = (m.len() >= 2 && !pinned).then(|| {
         let v: Vec<f64> = m.iter().map(|p| p.1).collect();
         let (lo, hi) = v
             .iter()
@@ -425,6 +428,11 @@ fn height_range(
             Some(_) => format!(
                 "{} grid values, each the mean over its analysed replicates; no interval",
                 m.len()
+            ),
+            None if m.len() >= 2 => format!(
+                "the lid stayed at its initial {} µm in every run: nothing to compare at this \
+                 scale",
+                h0(study)
             ),
             None => format!("{} grid value(s) with an analysed run: need 2", m.len()),
         },
