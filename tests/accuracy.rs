@@ -102,17 +102,36 @@ fn deterministic_ratchet_is_exact_below_the_growth_feedback_limit() {
 }
 
 /// Thermal ratchet (stiff rod at kT = 0.0042) at the finest quick dt: within 1e-3 of v(F0)
-/// (measured ~5e-5); thermal stall force within 3% of f0·ln(v0/v_dep) at every quick dt
-/// (validation/stall_thermal.rs asserts 5% at two dt).
+/// (measured ~5e-5). Thermal stall at every quick dt: the plus-end load within 3 SE (99.7%)
+/// plus the averaged load's bias 5e-4 of f0·ln(v0/v_dep), and the wall force between f_s and
+/// its dt → 0 limit f_s/⟨cos θ⟩ (3 SE), approaching that limit as dt falls
+/// (validation/stall_thermal.rs checks the same over 2–8 s).
 #[test]
 fn thermal_ratchet_and_stall_match_their_closed_forms() {
     let finest = rows(Setting::Dt, "ratchet_velocity")
         .min_by(|a, b| a.value.total_cmp(&b.value))
         .unwrap();
     assert!(finest.ok() && finest.error.abs() < 1e-3, "{finest:?}");
-    for r in rows(Setting::Dt, "stall_force_thermal") {
-        assert!(r.ok() && r.error.abs() < 0.03, "{r:?}");
+    for r in rows(Setting::Dt, "stall_load_thermal") {
+        assert!(r.ok() && r.error.abs() < 3.0 * r.stderr + 5e-4, "{r:?}");
     }
+    let wall: Vec<&Row> = rows(Setting::Dt, "stall_force_thermal").collect();
+    for r in &wall {
+        let floor = 1.68 * 10f64.ln() / r.expected - 1.0; // f_s relative to the limit
+        assert!(
+            r.ok() && r.error > floor - 3.0 * r.stderr && r.error < 3.0 * r.stderr,
+            "{r:?}"
+        );
+    }
+    let finest = wall
+        .iter()
+        .min_by(|a, b| a.value.total_cmp(&b.value))
+        .unwrap();
+    let default = wall.iter().find(|r| r.value == 5e-4).unwrap();
+    assert!(
+        finest.error > default.error + 3.0 * finest.stderr.hypot(default.stderr),
+        "the wall force does not approach its limit as dt falls: {finest:?} {default:?}"
+    );
 }
 
 /// The implicit step keeps 1/(1 + λ·dt/2) of a bending mode's variance: first order while

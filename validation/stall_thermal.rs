@@ -1,50 +1,58 @@
 //! Stall against a stiff fixed wall **with thermal noise** (REFERENCE.md §2a test 2 with
 //! kT > 0; the contact-convergence case of the speed–accuracy study). A clamped vertical
 //! filament grows into the fixed lid of a closed piston (no `[lid]` section) until it stalls;
-//! the mean wall force must tend to f_s = f0·ln(v0/v_dep) = 3.868 pN and must not depend on dt.
-//! The C++ engine fails this (16.5 pN at dt = 5e-4 s, 7.2 pN at 1e-4 s, DESIGN.md), because it
-//! switches contacts explicitly from start-of-step positions; here the wall contact is implicit,
-//! chosen from the end-of-step positions, and the growth law uses the force at those positions.
+//! the load on its plus end must tend to f_s = f0·ln(v0/v_dep) = 3.868 pN and must not depend
+//! on dt. The C++ engine fails this (16.5 pN at dt = 5e-4 s, 7.2 pN at 1e-4 s, DESIGN.md),
+//! because it switches contacts explicitly from start-of-step positions; here the wall contact
+//! is implicit, chosen from the end-of-step positions, and the growth law uses the load at
+//! those positions averaged over the time of one monomer addition (engine::growth::load_memory;
+//! with the instantaneous load the stall load rose with the resolved tip fluctuations: +0.4% of
+//! f_s at dt = 1e-4 s, +1.2% at 2.5e-5 s, where this test fails).
 //!
-//! Statistics: the mean of σ_top·S over 2–8 s (after the approach) with a batch-means standard
-//! error (20 batches). Besides the statistical error, the thermal fluctuation of the tip force
-//! biases the stall mean upward (⟨e^(−f/f0)⟩ = v_dep/v0 gives ⟨f⟩ ≈ f_s + σ_f²/(2 f0), with σ_f
-//! the r.m.s. tip force, damped by the implicit step), which is below 0.2 pN at these dt. The
-//! assertion is |⟨F⟩ − f_s| < 5% of f_s at each dt, and the two dt agree within 3% of f_s.
+//! Two observables, both means over 2–8 s (after the approach) with batch-means standard
+//! errors (20 batches, seed 3): the load along the plus end F·cos θ (the growth law's input)
+//! and the wall force F. The wall force exceeds the load by the thermal tilt θ of the tip:
+//! it lies between f_s (tilt damped by the implicit step at large dt) and its dt → 0 limit
+//! f_s/⟨cos θ⟩ (`stall_wall_force`, +0.87%), and approaches that limit as dt falls.
 
-use actinet::accuracy::single::stall_force_with_noise as study_stall;
+use actinet::accuracy::single::{stall_run, stall_wall_force};
 use actinet::accuracy::study::Knobs;
 
-/// Mean wall force over 2–8 s and its batch-means standard error (pN): the scene and estimator
-/// of the speed–accuracy study (`actinet::accuracy::single`), seed 3, default solver settings.
-fn stall_force_with_noise(dt: f64) -> (f64, f64) {
-    let knobs = Knobs {
-        dt,
-        ..Knobs::DEFAULT
-    };
-    let (mean, se, _) = study_stall(&knobs, 3, 2.0, 8.0).expect("numerics");
-    (mean, se)
-}
-
 #[test]
-fn thermal_stall_force_tends_to_fs_and_does_not_depend_on_dt() {
+fn thermal_stall_load_is_fs_at_every_dt_and_the_wall_force_converges() {
     let fs = 1.68 * 10f64.ln();
-    let mut means = Vec::new();
-    for dt in [5e-4, 1e-4] {
-        let (mean, se) = stall_force_with_noise(dt);
-        println!("dt = {dt}: stall force {mean:.4} ± {se:.4} pN (f_s = {fs:.4})");
-        assert!(
-            se < 0.05,
-            "dt = {dt}: standard error {se} pN too large for the test"
+    let mut wall_errors = Vec::new();
+    for dt in [5e-4, 1e-4, 2.5e-5] {
+        let knobs = Knobs {
+            dt,
+            ..Knobs::DEFAULT
+        };
+        let run = stall_run(&knobs, 3, 2.0, 8.0).expect("numerics");
+        let ((load, load_se), (wall, wall_se)) = (run.load, run.wall);
+        let limit = stall_wall_force(run.free_length);
+        println!(
+            "dt = {dt}: load {load:.4} ± {load_se:.4} pN (f_s = {fs:.4}), wall {wall:.4} ± \
+             {wall_se:.4} pN (dt → 0 limit {limit:.4})"
         );
         assert!(
-            (mean - fs).abs() < 0.05 * fs,
-            "dt = {dt}: stall force {mean} pN vs f_s = {fs}"
+            load_se < 1e-3 * fs && wall_se < 1e-3 * fs,
+            "dt = {dt}: SE too large"
         );
-        means.push(mean);
+        // 3 SE (99.7%) plus the bias left by the averaged load, var(f̄)/(2·f0) ≈ 2e-4·f_s
+        assert!(
+            (load - fs).abs() < 3.0 * load_se + 5e-4 * fs,
+            "dt = {dt}: stall load {load} pN vs f_s = {fs}"
+        );
+        assert!(
+            wall > fs - 3.0 * wall_se && wall < limit + 3.0 * wall_se,
+            "dt = {dt}: wall force {wall} pN outside [f_s, {limit}]"
+        );
+        wall_errors.push(limit - wall);
     }
+    // the tilt the implicit step damps shrinks with dt (measured 0.73%, 0.46%, 0.21% of the
+    // limit, standard errors below 0.01%)
     assert!(
-        (means[0] - means[1]).abs() < 0.03 * fs,
-        "stall force depends on dt: {means:?}"
+        wall_errors.windows(2).all(|w| w[1] < w[0]),
+        "wall force does not converge as dt falls: {wall_errors:?}"
     );
 }

@@ -69,7 +69,9 @@ fn measured(rows: &[Row], observable: &str, setting: Setting, value: f64) -> Str
             if r.stderr == 0.0 {
                 format!("{:+.1}%, deterministic", 100.0 * r.error)
             } else {
-                format!("{:+.1} ± {:.1}%", 100.0 * r.error, 100.0 * r.stderr)
+                // two decimals where the standard error is below 0.1%
+                let d = if r.stderr < 1e-3 { 2 } else { 1 };
+                format!("{:+.d$} ± {:.d$}%", 100.0 * r.error, 100.0 * r.stderr)
             }
         })
 }
@@ -89,17 +91,20 @@ pub fn recommendations_markdown(rows: &[Row]) -> String {
          K·v·dt (1 pN at 1 µm/s) above its target while the tips feel the target exactly \
          (lid force at 2 pN: {}).\n\
          * **Publication figures** (network velocity and density): {}. For thermal bending \
-         fluctuations use dt ≤ 1e-4 s (mode 2 of a 1 µm filament: {} at 1e-4 s). The thermal \
-         stall force against a stiff wall is {} of f_s at the default 5e-4 s and {} at \
-         dt = {finest:e} s: resolving the tip's fast fluctuations (relaxation time ~7 µs) adds \
-         a bias of the ratchet law averaged over them, so the closed form is reached at large \
-         dt, not as dt → 0.\n",
+         fluctuations use dt ≤ 1e-4 s (mode 2 of a 1 µm filament: {} at 1e-4 s). Thermal \
+         stall against a stiff wall, at any dt: the load on the plus end is {} of f_s at the \
+         default 5e-4 s and {} at dt = {finest:e} s (the growth law averages the load over one \
+         monomer time, engine::growth::load_memory); the wall force exceeds it by the tip's \
+         thermal tilt, which the implicit step damps at large dt: {} of its dt → 0 limit \
+         f_s/⟨cos θ⟩ at 5e-4 s, {} at {finest:e} s.\n",
         knobs_line(&QUICK),
         m("network_velocity_64Pa", QUICK.dt),
         m("bending_mode2_variance", QUICK.dt),
         m("lid_force", QUICK.dt),
         knobs_line(&PUBLICATION),
         m("bending_mode2_variance", 1e-4),
+        m("stall_load_thermal", 5e-4),
+        m("stall_load_thermal", finest),
         m("stall_force_thermal", 5e-4),
         m("stall_force_thermal", finest),
     )

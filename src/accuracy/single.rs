@@ -193,40 +193,83 @@ pub const RATCHET: Family = Family {
     measure: measure_ratchet,
 };
 
+/// kT of the thermal stall run (pN·µm).
+const STALL_KT: f64 = 0.0042;
+/// κ of the thermal stall run (pN·µm², actin).
+const STALL_RIGIDITY: f64 = 0.04;
+
 /// The scene of validation/stall_thermal.rs: a clamped filament growing into the fixed lid
 /// (no `[lid]`) of a closed piston with thermal noise.
 pub fn stall_scene() -> String {
     format!(
-        "[run]\ndt = 5e-4\n[medium]\nkT = 0.0042\nviscosity = 0.1\n\
+        "[run]\ndt = 5e-4\n[medium]\nkT = {STALL_KT}\nviscosity = 0.1\n\
          [piston]\nradius = 0.5\ninitial_height = 0.1\nconfine_stiffness = {K_C}\n{}\
          [[filaments]]\nminus_end = [0, 0, 0]\ndirection = [0, 0, 1]\nlength = 0.095\n\
          anchored = true\n",
-        filament(0.04)
+        filament(STALL_RIGIDITY)
     )
 }
 
-/// Mean wall force σ_top·S (pN) over [`start`, `end`] s with its batch-means standard error
-/// (20 batches), sampled every 0.01 s (or every step when dt is longer).
-pub fn stall_force_with_noise(
-    k: &Knobs,
-    seed: u64,
-    start: f64,
-    end: f64,
-) -> Result<(f64, f64, TimedSim), String> {
+/// Mean wall force at stall of the thermally bending clamped filament of [`stall_scene`] (pN),
+/// the dt → 0 limit. The growth law holds the load along the tip, F·cos θ, at f_s (the
+/// Brownian ratchet at an angle: one monomer advances the tip by δ·cos θ against the wall's
+/// normal force F, Mogilner & Oster 1996), so the wall force is f_s/⟨cos θ⟩. For a column
+/// clamped at one end, free to slide on the wall at the other, of free length ℓ under the dead
+/// load f_s (k = √(f_s/κ)), the tip angle has ⟨θ²⟩ = 2·kT·tan(kℓ)/(κ·k) over both planes
+/// (the response of the tip angle to a tip moment, M·tan(kℓ)/(κk)), so
+/// ⟨cos θ⟩ ≈ 1 − kT·tan(kℓ)/(κ·k). The chain is clamped along its first segment, so ℓ is the
+/// length beyond it (0.069 µm in the study's runs: +0.87% over f_s). The implicit step damps
+/// the tilt at large dt (bending variance kept 1/(1 + λ·dt/2)), so the wall force lies between
+/// f_s and this value, reaching it as dt → 0.
+pub fn stall_wall_force(free_length: f64) -> f64 {
+    let fs = stall_force();
+    let k = (fs / STALL_RIGIDITY).sqrt();
+    fs / (1.0 - STALL_KT * (k * free_length).tan() / (STALL_RIGIDITY * k))
+}
+
+/// Free length at stall of the chain of [`stall_scene`] (µm): the filament reaches
+/// L = 0.1 + f_s/K and keeps 3 segments at the default segmentation, the first clamped.
+fn stall_free_length() -> f64 {
+    (0.1 + stall_force() / K_C) * 2.0 / 3.0
+}
+
+/// What one thermal stall run measured.
+pub struct StallRun {
+    /// Mean wall force σ_top·S and its batch-means standard error (pN).
+    pub wall: (f64, f64),
+    /// Mean load along the plus end (the growth law's instantaneous input, F·cos θ) and its
+    /// batch-means standard error (pN).
+    pub load: (f64, f64),
+    /// Free length of the chain beyond its clamped first segment at the end (µm).
+    pub free_length: f64,
+    /// The run, for its cost.
+    pub timed: TimedSim,
+}
+
+/// Runs [`stall_scene`] to `end` s and averages the wall force σ_top·S and the plus-end load
+/// over [`start`, `end`] s, sampled every step, with batch-means standard errors (20 batches
+/// of 0.3 s in the full study, against correlation times of 30 µs for the tip force and
+/// f0/(K·v_dep) = 17 ms for the length).
+pub fn stall_run(k: &Knobs, seed: u64, start: f64, end: f64) -> Result<StallRun, String> {
     let mut t = TimedSim::new(&stall_scene(), k, seed)?;
-    let every = ((0.01 / k.dt).round() as usize).max(1);
     let first = t.steps_for(start);
     let steps = t.steps_for(end);
-    let mut samples = Vec::new();
+    let (mut wall, mut load) = (Vec::new(), Vec::new());
     let mut n = 0;
-    t.advance(steps, |_, r| {
-        if n >= first && n % every == 0 {
-            samples.push(r.lid_stress * AREA);
+    t.advance(steps, |sim, r| {
+        if n >= first {
+            wall.push(r.lid_stress * AREA);
+            load.push(sim.plus_end_load(&sim.world.filaments[0]));
         }
         n += 1;
     })?;
-    let (mean, se) = batch_mean_se(&samples, 20);
-    Ok((mean, se, t))
+    let f = &t.sim.world.filaments[0];
+    Ok(StallRun {
+        wall: batch_mean_se(&wall, 20),
+        load: batch_mean_se(&load, 20),
+        free_length: f.length - f.segment_length(),
+        timed: t,
+    })
 }
 
 fn stall_window(scale: Scale) -> (f64, f64) {
@@ -238,16 +281,25 @@ fn stall_window(scale: Scale) -> (f64, f64) {
 
 fn measure_stall(k: &Knobs, scale: Scale) -> Result<Sample, String> {
     let (start, end) = stall_window(scale);
-    let (mean, stderr, t) = stall_force_with_noise(k, 3, start, end)?;
+    let run = stall_run(k, 3, start, end)?;
     Ok(Sample {
-        values: vec![Value {
-            observable: "stall_force_thermal",
-            mean,
-            stderr,
-            expected: Some(stall_force()),
-            scale: None,
-        }],
-        cost: t.cost(),
+        values: vec![
+            Value {
+                observable: "stall_load_thermal",
+                mean: run.load.0,
+                stderr: run.load.1,
+                expected: Some(stall_force()),
+                scale: None,
+            },
+            Value {
+                observable: "stall_force_thermal",
+                mean: run.wall.0,
+                stderr: run.wall.1,
+                expected: Some(stall_wall_force(run.free_length)),
+                scale: None,
+            },
+        ],
+        cost: run.timed.cost(),
     })
 }
 
@@ -257,13 +309,18 @@ pub const STALL: Family = Family {
     describe: |scale| {
         let (a, b) = stall_window(scale);
         format!(
-            "clamped filament growing into a fixed stiff wall (K = {K_C} pN/µm) at kT = 0.0042: \
-             mean wall force over {a}–{b} s (batch-means SE, 20 batches) vs f0·ln(v0/v_dep) = \
-             {:.3} pN",
-            stall_force()
+            "clamped filament growing into a fixed stiff wall (K = {K_C} pN/µm) at kT = \
+             {STALL_KT}, means over {a}–{b} s (batch-means SE, 20 batches): the load along the \
+             plus end (`stall_load`, the growth law's input F·cos θ) vs f0·ln(v0/v_dep) = {:.3} \
+             pN, and the wall force (`stall_force`) vs its dt → 0 limit f_s/⟨cos θ⟩ = {:.3} pN \
+             for the thermal tilt θ of the tip (clamped column of free length {:.4} µm; the \
+             implicit step damps the tilt at large dt, so the wall force falls to f_s there)",
+            stall_force(),
+            stall_wall_force(stall_free_length()),
+            stall_free_length()
         )
     },
-    observables: &["stall_force_thermal"],
+    observables: &["stall_load_thermal", "stall_force_thermal"],
     grid: dt_and_contacts,
     base: |_| Knobs::DEFAULT,
     reference: None,

@@ -2,12 +2,57 @@
 //! (or cut back along itself) and resampled at equal spacing, adding or removing a vertex when
 //! the spacing leaves [2/3, 4/3] of the target segmentation. The minus end does not move; a
 //! clamped filament keeps its first segment along the clamp direction.
+//!
+//! The load in the law v = v0·e^(−f/f0) − v_dep is the plus-end load averaged over the time of
+//! one monomer addition ([`averaged_load`]), not the instantaneous force of the step.
 
 use crate::model::filament::vertices_for;
 use nalgebra::Vector3;
 
 /// Shortest filament kept (µm): a filament that shrinks below this is removed.
 pub const MIN_LENGTH: f64 = 1e-3;
+
+/// Memory τ (s) of the load the growth law sees: the time δ/v0 a free plus end takes to add
+/// one monomer of the ratchet size δ = kT/f0 (2.5 nm, τ = 2.5 ms at kT = 0.0042 pN·µm,
+/// f0 = 1.68 pN, v0 = 1 µm/s). 0 (the instantaneous load) when kT = 0, f0 = ∞ or v0 = 0.
+///
+/// Why: the ratchet law is itself a thermal average. With f0 = kT/δ, e^(−f/f0) is the fraction
+/// of time the thermally fluctuating gap at the tip is open by δ under a mean load f (the
+/// Brownian ratchet), so its f is the load averaged over the tip's fast fluctuations. Fed the
+/// instantaneous force of each step, the simulation averages the exponential a second time over
+/// the fluctuations it resolves: at stall ⟨e^(−f/f0)⟩ = v_dep/v0 then holds the mean load above
+/// f_s = f0·ln(v0/v_dep) by about var(f)/(2·f0) (Jensen), and the finer dt resolves more of the
+/// tip's fluctuations, the larger the bias. Against a 1000 pN/µm wall (r.m.s. tip force 0.43 pN,
+/// correlation time ~30 µs) the mean stall load was +0.04% of f_s at dt = 5e-4 s, +1.6% at
+/// 1e-5 s and +1.9% at 2.5e-6 s. Averaged over τ ≫ 30 µs the variance the law sees falls by
+/// ~30 µs/τ and the mean load is f_s within 2e-4 at every dt from 5e-3 to 2.5e-6 s
+/// (ACCURACY.md, `stall` family; τ/10 leaves +0.2% at 1e-5 s, 10·τ the same as τ), while loads
+/// that change slower than τ (the approach to a wall, a moving lid) are followed. Rejected by
+/// measurement: a rate from the work of adding δ against the contact, v0·e^(−ΔE/kT) with
+/// ΔE = δ·f + K·δ²/2, which has the thermodynamic stall only when the length itself
+/// fluctuates thermally (discrete monomers); with deterministic growth the K·δ²/2 term shifts
+/// the stall load by −K·δ/2 (2.62 pN, −32%, against a 1000 pN/µm wall). Averaging over the step
+/// alone tends to the instantaneous load as dt → 0 and keeps the bias.
+pub fn load_memory(kt: f64, f0: f64, v0: f64) -> f64 {
+    if kt > 0.0 && f0.is_finite() && v0 > 0.0 {
+        kt / (f0 * v0)
+    } else {
+        0.0
+    }
+}
+
+/// The growth law's load (pN) after a step of `dt` (s) at the instantaneous load `load`: the
+/// exponential moving average of memory `tau` (s) of the loads of the steps so far, starting
+/// from `previous`, exact for a load constant over the step. `tau = 0` returns `load` itself.
+/// It keeps the mean of the load; the growth–force feedback it delays stays stable wherever
+/// the instantaneous one was (its per-step gain K·dt·|v'(f)| may reach (4 − 2w)/w ≥ 2, with
+/// w = 1 − e^(−dt/τ)).
+pub fn averaged_load(previous: f64, load: f64, dt: f64, tau: f64) -> f64 {
+    if tau == 0.0 {
+        return load;
+    }
+    previous + (load - previous) * -(-dt / tau).exp_m1()
+}
 
 /// Vertex count after a length change, with hysteresis around the target segmentation.
 pub fn next_vertex_count(current: u32, length: f64, segmentation: f64) -> u32 {
@@ -78,6 +123,26 @@ mod tests {
         for (k, p) in out.iter().enumerate() {
             assert!((p.z - 0.13 / 4.0 * k as f64).abs() < 1e-15);
         }
+    }
+
+    /// A constant load is approached as 1 − e^(−t/τ) whatever dt; τ = 0 passes the load through.
+    #[test]
+    fn averaged_load_relaxes_exponentially_at_any_dt() {
+        let tau = load_memory(0.0042, 1.68, 1.0);
+        assert!((tau - 2.5e-3).abs() < 1e-15, "{tau}");
+        for steps in [1, 10, 1000] {
+            let dt = 5e-3 / steps as f64;
+            let mut f = 1.0;
+            for _ in 0..steps {
+                f = averaged_load(f, 3.0, dt, tau);
+            }
+            let exact = 3.0 - 2.0 * (-2.0f64).exp();
+            assert!((f - exact).abs() < 1e-12, "{steps}: {f} vs {exact}");
+        }
+        assert_eq!(averaged_load(1.0, 0.3, 5e-4, 0.0), 0.3);
+        assert_eq!(load_memory(0.0, 1.68, 1.0), 0.0);
+        assert_eq!(load_memory(0.0042, f64::INFINITY, 1.0), 0.0);
+        assert_eq!(load_memory(0.0042, 1.68, 0.0), 0.0);
     }
 
     #[test]

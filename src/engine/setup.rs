@@ -71,6 +71,7 @@ pub fn add_straight_filament(
         birth_time,
         branch,
         noise: rng::stream(scene.run.seed.0, Purpose::Thermal, id),
+        growth_load: 0.0,
     });
     id
 }

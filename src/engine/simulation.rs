@@ -3,7 +3,7 @@
 use super::coupling::{
     branch_couplings, BranchConstants, ContactSearch, Coupling, StericConstants,
 };
-use super::growth::{next_vertex_count, resample, MIN_LENGTH};
+use super::growth::{averaged_load, load_memory, next_vertex_count, resample, MIN_LENGTH};
 use super::lid::LidControl;
 use super::mechanics::{
     FilamentInput, Mechanics, MechanicsOutcome, StepConstants, LENGTH_TOLERANCE,
@@ -453,6 +453,7 @@ impl Simulation {
             fp.max_length,
             fp.segmentation,
         );
+        let memory = load_memory(self.scene.medium.kt, f0, v0);
         let loads: Vec<f64> = self
             .world
             .filaments
@@ -471,7 +472,8 @@ impl Simulation {
                 kept.push(f);
                 continue;
             }
-            let v = ratchet::growth_speed(load, v0, vdep, f0);
+            f.growth_load = averaged_load(f.growth_load, load, dt, memory);
+            let v = ratchet::growth_speed(f.growth_load, v0, vdep, f0);
             let mut new_len = f.length + v * dt;
             if new_len >= lmax {
                 new_len = lmax;

@@ -27,6 +27,10 @@ pub struct Filament {
     pub branch: Option<crate::model::BranchLink>,
     /// The filament's own thermal-noise stream.
     pub noise: ChaCha8Rng,
+    /// Load the growth law sees (pN): the plus-end load averaged over the time of one
+    /// monomer addition ([`crate::engine::growth::averaged_load`]); 0 for a new filament.
+    #[serde(default)]
+    pub growth_load: f64,
 }
 
 impl Filament {
