@@ -69,8 +69,7 @@ fn measured(rows: &[Row], observable: &str, setting: Setting, value: f64) -> Str
             if r.stderr == 0.0 {
                 format!("{:+.1}%, deterministic", 100.0 * r.error)
             } else {
-                // two decimals where the standard error is below 0.1%
-                let d = if r.stderr < 1e-3 { 2 } else { 1 };
+                let d = super::report::percent_decimals(r.stderr);
                 format!("{:+.d$} ± {:.d$}%", 100.0 * r.error, 100.0 * r.stderr)
             }
         })

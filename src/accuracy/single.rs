@@ -311,8 +311,8 @@ pub const STALL: Family = Family {
         format!(
             "clamped filament growing into a fixed stiff wall (K = {K_C} pN/µm) at kT = \
              {STALL_KT}, means over {a}–{b} s (batch-means SE, 20 batches): the load along the \
-             plus end (`stall_load`, the growth law's input F·cos θ) vs f0·ln(v0/v_dep) = {:.3} \
-             pN, and the wall force (`stall_force`) vs its dt → 0 limit f_s/⟨cos θ⟩ = {:.3} pN \
+             plus end (`stall_load_thermal`, the growth law's input F·cos θ) vs f0·ln(v0/v_dep) = {:.3} \
+             pN, and the wall force (`stall_force_thermal`) vs its dt → 0 limit f_s/⟨cos θ⟩ = {:.3} pN \
              for the thermal tilt θ of the tip (clamped column of free length {:.4} µm; the \
              implicit step damps the tilt at large dt, so the wall force falls to f_s there)",
             stall_force(),

@@ -3,7 +3,6 @@
 
 use crate::engine::{Simulation, StepReport};
 use crate::scene::Scene;
-use std::time::Instant;
 
 /// The approximation knobs a user sets in a scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,9 +49,11 @@ impl Knobs {
         }
     }
 
-    /// `--set` overrides applying these knobs (and `seed`) to a scene; samples every step.
+    /// `--set` overrides applying these knobs (and `seed`) to a scene; samples every step, on
+    /// one thread (the cost is the stepping thread's CPU time).
     fn overrides(&self, seed: u64) -> Vec<String> {
         vec![
+            "run.threads=1".to_string(),
             format!("run.dt={:e}", self.dt),
             format!("run.sample_interval={:e}", self.dt),
             format!("filament.segmentation={:e}", self.segmentation),
@@ -115,11 +116,13 @@ pub enum Scale {
     Full,
 }
 
-/// Cost of the runs behind one measurement, from their own timing.
+/// Cost of the runs behind one measurement, from their own timing: the CPU time of the thread
+/// that stepped them (the runs are single-threaded, so on an unloaded core this is their wall
+/// time; unlike wall time, other load on the machine does not inflate it).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Cost {
-    /// Wall time spent stepping (s).
-    pub wall_s: f64,
+    /// CPU time spent stepping (s).
+    pub cpu_s: f64,
     /// Simulated time (s), summed over runs.
     pub sim_s: f64,
     /// Vertex-steps, summed over runs.
@@ -127,15 +130,38 @@ pub struct Cost {
 }
 
 impl Cost {
-    /// Wall seconds per simulated second.
-    pub fn wall_per_sim_s(&self) -> f64 {
-        self.wall_s / self.sim_s
+    /// CPU seconds per simulated second.
+    pub fn cpu_per_sim_s(&self) -> f64 {
+        self.cpu_s / self.sim_s
     }
 
-    /// Microseconds of wall time per vertex-step.
+    /// Microseconds of CPU time per vertex-step.
     pub fn us_per_vertex_step(&self) -> f64 {
-        self.wall_s * 1e6 / self.vertex_steps.max(1) as f64
+        self.cpu_s * 1e6 / self.vertex_steps.max(1) as f64
     }
+}
+
+/// CPU time consumed by the calling thread so far (s).
+#[cfg(unix)]
+pub fn thread_cpu_s() -> f64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec into the valid, exclusively borrowed `t`.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    assert_eq!(rc, 0, "CLOCK_THREAD_CPUTIME_ID is not available");
+    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+}
+
+/// Elsewhere: wall time since the first call (s), a stand-in for the thread's CPU time.
+#[cfg(not(unix))]
+pub fn thread_cpu_s() -> f64 {
+    static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+    START
+        .get_or_init(std::time::Instant::now)
+        .elapsed()
+        .as_secs_f64()
 }
 
 /// A simulation of `text` with `knobs` applied, and the cost of stepping it.
@@ -143,7 +169,7 @@ pub struct TimedSim {
     /// The simulation.
     pub sim: Simulation,
     started_steps: u64,
-    wall_s: f64,
+    cpu_s: f64,
 }
 
 impl TimedSim {
@@ -158,23 +184,30 @@ impl TimedSim {
         Ok(TimedSim {
             sim,
             started_steps,
-            wall_s: 0.0,
+            cpu_s: 0.0,
         })
     }
 
     /// Advances `steps` steps, calling `each` after every step; a numerical failure is an error.
+    /// The CPU time of the whole call counts as cost (`each` only reads a few observables).
     pub fn advance(
         &mut self,
         steps: usize,
         mut each: impl FnMut(&Simulation, &StepReport),
     ) -> Result<(), String> {
+        let t = thread_cpu_s();
+        let mut result = Ok(());
         for _ in 0..steps {
-            let t = Instant::now();
-            let r = self.sim.step().map_err(|e| e.to_string())?;
-            self.wall_s += t.elapsed().as_secs_f64();
-            each(&self.sim, &r);
+            match self.sim.step() {
+                Ok(r) => each(&self.sim, &r),
+                Err(e) => {
+                    result = Err(e.to_string());
+                    break;
+                }
+            }
         }
-        Ok(())
+        self.cpu_s += thread_cpu_s() - t;
+        result
     }
 
     /// Steps for a simulated time `t` (at least one).
@@ -186,7 +219,7 @@ impl TimedSim {
     pub fn cost(&self) -> Cost {
         let steps = self.sim.world.step - self.started_steps;
         Cost {
-            wall_s: self.wall_s,
+            cpu_s: self.cpu_s,
             sim_s: steps as f64 * self.sim.scene().run.dt,
             vertex_steps: self.sim.counters().vertex_steps,
         }
@@ -195,7 +228,7 @@ impl TimedSim {
 
 impl std::ops::AddAssign for Cost {
     fn add_assign(&mut self, o: Cost) {
-        self.wall_s += o.wall_s;
+        self.cpu_s += o.cpu_s;
         self.sim_s += o.sim_s;
         self.vertex_steps += o.vertex_steps;
     }
@@ -304,14 +337,14 @@ pub fn run_family(family: &Family, scale: Scale, log: &mut dyn FnMut(&str)) -> V
             let new = rows_of(family, setting, value, result, reference_sample);
             for r in &new {
                 log(&format!(
-                    "{:>8} {:<26} = {:<9} {:<22} error {:+.3e} ± {:.1e}  {:.3e} wall-s/sim-s  {}",
+                    "{:>8} {:<26} = {:<9} {:<22} error {:+.3e} ± {:.1e}  {:.3e} CPU-s/sim-s  {}",
                     family.name,
                     setting.key(),
                     value,
                     r.observable,
                     r.error,
                     r.stderr,
-                    r.cost.wall_per_sim_s(),
+                    r.cost.cpu_per_sim_s(),
                     r.status
                 ));
             }
@@ -398,7 +431,7 @@ fn rows_of(
 pub fn csv(rows: &[Row]) -> String {
     let mut s = String::from(
         "family,setting,value,observable,measured,expected,error,stderr,noise_dominated,\
-         wall_s_per_sim_s,us_per_vertex_step,status\n",
+         cpu_s_per_sim_s,us_per_vertex_step,status\n",
     );
     for r in rows {
         s += &format!(
@@ -412,7 +445,7 @@ pub fn csv(rows: &[Row]) -> String {
             r.error,
             r.stderr,
             r.noise_dominated(),
-            r.cost.wall_per_sim_s(),
+            r.cost.cpu_per_sim_s(),
             r.cost.us_per_vertex_step(),
             r.status.replace('"', "'")
         );

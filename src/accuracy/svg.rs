@@ -1,11 +1,14 @@
 //! A minimal self-contained SVG writer for log–log line plots with error bars: axes with
-//! decade ticks, axis labels (with units), a legend. Enough for the study's figures; the shared
-//! plotting module can replace it.
+//! decade ticks, axis labels (with units), a legend with a distinct colour (and, past twelve
+//! curves, dash pattern) per curve, and hollow markers where a point is within two standard
+//! errors of zero (noise-dominated). Enough for the study's figures; the shared plotting
+//! module can replace it.
 
 use std::fmt::Write;
 
-/// One curve: points (x, y, standard error of y), drawn as a polyline with markers; points with
-/// y ≤ 0 cannot be drawn on a log axis and are skipped.
+/// One curve: points (x, y, standard error of y), drawn as a polyline with markers (hollow
+/// where y < 2·SE) and ±1 SE bars (cut at y/10 below: a log axis cannot show an interval that
+/// reaches 0); points with y ≤ 0 cannot be drawn on a log axis and are skipped.
 #[derive(Debug, Clone)]
 pub struct Series {
     /// Legend text.
@@ -27,13 +30,16 @@ pub struct LogLogPlot {
     pub series: Vec<Series>,
 }
 
-const COLORS: [&str; 8] = [
+/// Twelve distinguishable colours (Tableau 10 and two more), then dash patterns.
+const COLORS: [&str; 12] = [
     "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf",
+    "#7f7f7f", "#bcbd22", "#000000", "#aec7e8",
 ];
+const DASHES: [&str; 3] = ["", "6,3", "2,2"];
 const W: f64 = 720.0;
 const H: f64 = 480.0;
 const LEFT: f64 = 80.0;
-const RIGHT: f64 = 230.0;
+const RIGHT: f64 = 240.0;
 const TOP: f64 = 40.0;
 const BOTTOM: f64 = 60.0;
 
@@ -106,8 +112,13 @@ impl LogLogPlot {
             TOP + ph / 2.0,
             esc(&self.y_label)
         );
+        let lx = LEFT + pw + 12.0;
         for (i, s) in self.series.iter().enumerate() {
             let c = COLORS[i % COLORS.len()];
+            let dash = match DASHES[(i / COLORS.len()) % DASHES.len()] {
+                "" => String::new(),
+                d => format!(" stroke-dasharray=\"{d}\""),
+            };
             let drawn: Vec<&(f64, f64, f64)> = s.points.iter().filter(|p| p.1 > 0.0).collect();
             let line: Vec<String> = drawn
                 .iter()
@@ -115,36 +126,52 @@ impl LogLogPlot {
                 .collect();
             let _ = writeln!(
                 o,
-                "<polyline points=\"{}\" fill=\"none\" stroke=\"{c}\" stroke-width=\"1.5\"/>",
+                "<polyline points=\"{}\" fill=\"none\" stroke=\"{c}\" stroke-width=\"1.5\"{dash}/>",
                 line.join(" ")
             );
             for p in drawn {
                 let (x, y) = (sx(p.0), sy(p.1));
-                let _ = writeln!(
-                    o,
-                    "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"3\" fill=\"{c}\"/>"
-                );
                 if p.2 > 0.0 && p.2.is_finite() {
                     let _ = writeln!(
                         o,
-                        "<line x1=\"{x:.1}\" y1=\"{:.1}\" x2=\"{x:.1}\" y2=\"{:.1}\" stroke=\"{c}\"/>",
-                        sy((p.1 - p.2).max(p.1 * 1e-3)),
+                        "<line x1=\"{x:.1}\" y1=\"{:.1}\" x2=\"{x:.1}\" y2=\"{:.1}\" stroke=\"{c}\" \
+                         stroke-opacity=\"0.6\"/>",
+                        sy((p.1 - p.2).max(p.1 * 0.1)),
                         sy(p.1 + p.2)
                     );
                 }
+                let fill = if p.1 < 2.0 * p.2 { "white" } else { c };
+                let _ = writeln!(
+                    o,
+                    "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"3.5\" fill=\"{fill}\" stroke=\"{c}\" \
+                     stroke-width=\"1.5\"/>"
+                );
             }
             let ly = TOP + 10.0 + 18.0 * i as f64;
-            let lx = LEFT + pw + 12.0;
             let _ = writeln!(
                 o,
                 "<line x1=\"{lx:.1}\" y1=\"{ly:.1}\" x2=\"{:.1}\" y2=\"{ly:.1}\" stroke=\"{c}\" \
-                 stroke-width=\"2\"/><text x=\"{:.1}\" y=\"{:.1}\">{}</text>",
-                lx + 20.0,
-                lx + 26.0,
+                 stroke-width=\"2\"{dash}/><circle cx=\"{:.1}\" cy=\"{ly:.1}\" r=\"3.5\" \
+                 fill=\"{c}\"/><text x=\"{:.1}\" y=\"{:.1}\">{}</text>",
+                lx + 24.0,
+                lx + 12.0,
+                lx + 30.0,
                 ly + 4.0,
                 esc(&s.name)
             );
         }
+        let ly = TOP + 18.0 + 18.0 * self.series.len() as f64;
+        let _ = writeln!(
+            o,
+            "<circle cx=\"{:.1}\" cy=\"{ly:.1}\" r=\"3.5\" fill=\"white\" stroke=\"black\" \
+             stroke-width=\"1.5\"/><text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\">noise-dominated \
+             (|e| &lt; 2 SE)</text>\n<text x=\"{lx:.1}\" y=\"{:.1}\" font-size=\"11\">bars: ±1 SE, \
+             cut at a tenth below</text>",
+            lx + 12.0,
+            lx + 30.0,
+            ly + 4.0,
+            ly + 22.0
+        );
         o.push_str("</svg>\n");
         o
     }
@@ -168,6 +195,12 @@ mod tests {
         let s = p.to_svg();
         assert!(s.starts_with("<svg") && s.ends_with("</svg>\n"));
         assert!(s.contains("t &lt;1&gt;") && s.contains("dt (s)") && s.contains("1e-4"));
-        assert_eq!(s.matches("<circle").count(), 2);
+        // two drawn points, one legend marker, the legend's noise marker
+        assert_eq!(s.matches("<circle").count(), 4);
+        // the first point (1e-2 ± 1e-3) is filled; a point within 2 SE of zero is hollow
+        assert!(!s.contains("fill=\"white\" stroke=\"#1f77b4\""));
+        let mut q = p.clone();
+        q.series[0].points[0].2 = 0.02;
+        assert!(q.to_svg().contains("fill=\"white\" stroke=\"#1f77b4\""));
     }
 }
