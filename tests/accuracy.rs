@@ -4,14 +4,17 @@
 
 use actinet::accuracy::limits::GROWTH_FEEDBACK_LIMIT;
 use actinet::accuracy::report::{orders, write};
-use actinet::accuracy::{run_study, Row, Scale, Setting, FAMILIES};
+use actinet::accuracy::{run_study, Row, Scale, Setting, StudyTime, FAMILIES};
 use std::sync::OnceLock;
 
 fn study() -> &'static Vec<Row> {
     static ROWS: OnceLock<Vec<Row>> = OnceLock::new();
     ROWS.get_or_init(|| {
-        let (rows, wall) = run_study(Scale::Quick, &[], &mut |_| {}).expect("quick study");
-        println!("quick study: {wall:.1} s");
+        let (rows, time) = run_study(Scale::Quick, &[], &mut |_| {}).expect("quick study");
+        println!(
+            "quick study: {:.1} s ({:.1} s of CPU)",
+            time.wall_s, time.cpu_s
+        );
         rows
     })
 }
@@ -49,7 +52,7 @@ fn csv_has_every_setting_and_the_files_are_written() {
         );
     }
     let dir = std::env::temp_dir().join(format!("actinet-accuracy-{}", std::process::id()));
-    write(&dir, Scale::Quick, all, 0.0).expect("outputs");
+    write(&dir, Scale::Quick, all, &StudyTime::default()).expect("outputs");
     let csv = std::fs::read_to_string(dir.join("accuracy.csv")).unwrap();
     assert_eq!(csv.lines().count(), all.len() + 1);
     for s in Setting::ALL {

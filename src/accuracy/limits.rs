@@ -7,7 +7,9 @@ use super::study::{Knobs, Row, Setting};
 /// The explicit growth law contracts a plus end's load error by 1 − K·dt·|v'(F)| per step,
 /// |v'(F)| = v0·e^(−F/f0)/f0: the feedback diverges once K·dt·v0/f0 passes this value (worst
 /// case F = 0). Measured: the AFM ratchet at 0.25 pN is exact (1e-14) at K·dt·|v'| = 1.28
-/// (dt = 2.5e-3 s) and 47% off at 2.57 (dt = 5e-3 s).
+/// (dt = 2.5e-3 s) and 47% off at 2.57 (dt = 5e-3 s). With kT > 0 the growth law's load is
+/// averaged over τ = a/v0 (engine::growth::load_memory), which only raises the limit,
+/// to (4 − 2w)/w with w = 1 − e^(−dt/τ): this one stays on the safe side.
 pub const GROWTH_FEEDBACK_LIMIT: f64 = 2.0;
 
 /// `actinet check` also warns when dt is above this fraction of the growth-feedback limit
@@ -16,9 +18,10 @@ pub const GROWTH_FEEDBACK_WARN_FRACTION: f64 = 0.5;
 
 /// Largest dt (s) for a scene with steric contacts. Measured on the small network (R = 0.1
 /// µm, 0.6 s, 3 seeds, reference dt = 2.5e-4 s): up to 1e-3 s every observable is within two
-/// standard errors of the reference (velocity at 64 Pa −0.14 ± 0.11 v0 at 1e-3 s); at 2e-3 s
-/// the velocity at 64 Pa is 0.47 ± 0.19 v0 low, at 5e-3 s 0.53 ± 0.10 v0 low and the density
-/// at 1273 Pa 41 ± 13% low.
+/// standard errors of the reference (velocity at 64 Pa +0.09 ± 0.17 v0 at 1e-3 s); at 2e-3 s
+/// the velocity at 64 Pa is 0.21 ± 0.09 v0 low, at 5e-3 s 0.35 ± 0.06 v0 low and the density
+/// at 1273 Pa 51 ± 9% low (study of the current solver; the first, slower one gave 0.47 ± 0.19,
+/// 0.53 ± 0.10 and 41 ± 13%).
 pub const MAX_STERIC_DT: f64 = 1e-3;
 
 /// Fewest `solver.contact_iterations` for a scene with steric contacts: with fewer, contact

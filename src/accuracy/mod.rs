@@ -20,7 +20,7 @@ pub mod thermal;
 
 use std::path::Path;
 use std::time::Instant;
-pub use study::{Family, Row, Scale, Setting};
+pub use study::{Family, Row, Scale, Setting, StudyTime};
 
 /// Every family of the study, in table order.
 pub const FAMILIES: [&Family; 6] = [
@@ -33,12 +33,12 @@ pub const FAMILIES: [&Family; 6] = [
 ];
 
 /// Runs the study at `scale` over the families named in `only` (all when empty), progress lines
-/// to `log`; returns its rows and wall time (s). An unknown family name is an error.
+/// to `log`; returns its rows and its wall and CPU time. An unknown family name is an error.
 pub fn run_study(
     scale: Scale,
     only: &[String],
     log: &mut dyn FnMut(&str),
-) -> Result<(Vec<Row>, f64), String> {
+) -> Result<(Vec<Row>, StudyTime), String> {
     let names: Vec<&str> = FAMILIES.iter().map(|f| f.name).collect();
     if let Some(bad) = only.iter().find(|o| !names.contains(&o.as_str())) {
         return Err(format!(
@@ -47,6 +47,7 @@ pub fn run_study(
         ));
     }
     let started = Instant::now();
+    let cpu = study::thread_cpu_s();
     let mut rows = Vec::new();
     for f in FAMILIES {
         if !only.is_empty() && !only.iter().any(|o| o == f.name) {
@@ -56,18 +57,24 @@ pub fn run_study(
         rows.extend(study::run_family(f, scale, log));
         log(&format!("{}: {:.1} s", f.name, t.elapsed().as_secs_f64()));
     }
-    Ok((rows, started.elapsed().as_secs_f64()))
+    let time = StudyTime {
+        wall_s: started.elapsed().as_secs_f64(),
+        cpu_s: study::thread_cpu_s() - cpu,
+    };
+    Ok((rows, time))
 }
 
 /// `actinet accuracy [--quick] [--only F,..] --out DIR`: runs the study and writes
 /// `DIR/accuracy.csv`, the plots and `DIR/ACCURACY.md`.
 pub fn command(quick: bool, only: &[String], out: &Path) -> Result<(), String> {
     let scale = if quick { Scale::Quick } else { Scale::Full };
-    let (rows, wall) = run_study(scale, only, &mut |line| eprintln!("actinet: {line}"))?;
-    report::write(out, scale, &rows, wall)?;
+    let (rows, time) = run_study(scale, only, &mut |line| eprintln!("actinet: {line}"))?;
+    report::write(out, scale, &rows, &time)?;
     eprintln!(
-        "actinet: accuracy study ({}) in {wall:.0} s -> {}",
+        "actinet: accuracy study ({}) in {:.0} s ({:.0} s of CPU) -> {}",
         if quick { "quick" } else { "full" },
+        time.wall_s,
+        time.cpu_s,
         out.join("ACCURACY.md").display()
     );
     Ok(())

@@ -141,6 +141,16 @@ impl Cost {
     }
 }
 
+/// How long the whole study took.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StudyTime {
+    /// Wall time (s).
+    pub wall_s: f64,
+    /// CPU time of the thread that ran it (s): the study is single-threaded, so this is its
+    /// wall time on an unloaded core.
+    pub cpu_s: f64,
+}
+
 /// CPU time consumed by the calling thread so far (s).
 #[cfg(unix)]
 pub fn thread_cpu_s() -> f64 {

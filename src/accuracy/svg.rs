@@ -43,7 +43,9 @@ const RIGHT: f64 = 240.0;
 const TOP: f64 = 40.0;
 const BOTTOM: f64 = 60.0;
 
-fn decade_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+/// log10 range of the positive finite `values`, padded by a twentieth of the span (at least
+/// 0.1 decade) on each side so that no marker sits on the frame.
+fn log_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| *v > 0.0 && v.is_finite()) {
         lo = lo.min(v.log10());
@@ -52,8 +54,29 @@ fn decade_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
-    let (lo, hi) = (lo.floor(), hi.ceil());
-    (lo, if hi > lo { hi } else { lo + 1.0 })
+    let pad = (0.05 * (hi - lo)).max(0.1);
+    (lo - pad, hi + pad)
+}
+
+/// Tick values inside the log10 range (lo, hi): the decades, and 2× and 5× them when fewer than
+/// three decades fall inside.
+fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let decades: Vec<i32> = (lo.floor() as i32..=hi.ceil() as i32).collect();
+    let inside = |v: f64| (lo..=hi).contains(&v.log10());
+    let n = decades.iter().filter(|d| inside(10f64.powi(**d))).count();
+    let mult: &[f64] = if n < 3 { &[1.0, 2.0, 5.0] } else { &[1.0] };
+    decades
+        .iter()
+        .flat_map(|d| mult.iter().map(move |m| m * 10f64.powi(*d)))
+        .filter(|v| inside(*v))
+        .collect()
+}
+
+/// A tick label: 1e-3, 2e-3, 5e-3.
+fn tick_label(v: f64) -> String {
+    let e = v.log10().floor() as i32;
+    let m = (v / 10f64.powi(e)).round();
+    format!("{m}e{e}")
 }
 
 fn esc(s: &str) -> String {
@@ -66,40 +89,44 @@ impl LogLogPlot {
     /// The SVG document.
     pub fn to_svg(&self) -> String {
         let pts = || self.series.iter().flat_map(|s| s.points.iter());
-        let (x0, x1) = decade_range(pts().map(|p| p.0));
-        let (y0, y1) = decade_range(pts().filter(|p| p.1 > 0.0).map(|p| p.1));
+        let (x0, x1) = log_range(pts().map(|p| p.0));
+        let (y0, y1) = log_range(pts().filter(|p| p.1 > 0.0).map(|p| p.1));
         let (pw, ph) = (W - LEFT - RIGHT, H - TOP - BOTTOM);
         let sx = |x: f64| LEFT + (x.log10() - x0) / (x1 - x0) * pw;
-        let sy = |y: f64| TOP + ph - (y.max(10f64.powf(y0)).log10() - y0) / (y1 - y0) * ph;
+        let sy = |y: f64| TOP + ph - (y.log10() - y0) / (y1 - y0) * ph;
         let mut o = String::new();
         let _ = writeln!(
             o,
             "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{W}\" height=\"{H}\" \
              font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"{W}\" height=\"{H}\" \
              fill=\"white\"/>\n<text x=\"{}\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">{}</text>\n\
+             <defs><clipPath id=\"frame\"><rect x=\"{LEFT}\" y=\"{TOP}\" width=\"{pw}\" \
+             height=\"{ph}\"/></clipPath></defs>\n\
              <rect x=\"{LEFT}\" y=\"{TOP}\" width=\"{pw}\" height=\"{ph}\" fill=\"none\" stroke=\"black\"/>",
             LEFT + pw / 2.0,
             esc(&self.title)
         );
-        for d in x0 as i32..=x1 as i32 {
-            let x = sx(10f64.powi(d));
+        for v in log_ticks(x0, x1) {
+            let x = sx(v);
             let _ = writeln!(
                 o,
                 "<line x1=\"{x:.1}\" y1=\"{TOP}\" x2=\"{x:.1}\" y2=\"{:.1}\" stroke=\"#ddd\"/>\
-                 <text x=\"{x:.1}\" y=\"{:.1}\" text-anchor=\"middle\">1e{d}</text>",
+                 <text x=\"{x:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{}</text>",
                 TOP + ph,
-                TOP + ph + 18.0
+                TOP + ph + 18.0,
+                tick_label(v)
             );
         }
-        for d in y0 as i32..=y1 as i32 {
-            let y = sy(10f64.powi(d));
+        for v in log_ticks(y0, y1) {
+            let y = sy(v);
             let _ = writeln!(
                 o,
                 "<line x1=\"{LEFT}\" y1=\"{y:.1}\" x2=\"{:.1}\" y2=\"{y:.1}\" stroke=\"#ddd\"/>\
-                 <text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">1e{d}</text>",
+                 <text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">{}</text>",
                 LEFT + pw,
                 LEFT - 6.0,
-                y + 4.0
+                y + 4.0,
+                tick_label(v)
             );
         }
         let _ = writeln!(
@@ -113,6 +140,8 @@ impl LogLogPlot {
             esc(&self.y_label)
         );
         let lx = LEFT + pw + 12.0;
+        let mut legend = String::new();
+        o.push_str("<g clip-path=\"url(#frame)\">\n");
         for (i, s) in self.series.iter().enumerate() {
             let c = COLORS[i % COLORS.len()];
             let dash = match DASHES[(i / COLORS.len()) % DASHES.len()] {
@@ -149,7 +178,7 @@ impl LogLogPlot {
             }
             let ly = TOP + 10.0 + 18.0 * i as f64;
             let _ = writeln!(
-                o,
+                legend,
                 "<line x1=\"{lx:.1}\" y1=\"{ly:.1}\" x2=\"{:.1}\" y2=\"{ly:.1}\" stroke=\"{c}\" \
                  stroke-width=\"2\"{dash}/><circle cx=\"{:.1}\" cy=\"{ly:.1}\" r=\"3.5\" \
                  fill=\"{c}\"/><text x=\"{:.1}\" y=\"{:.1}\">{}</text>",
@@ -160,13 +189,15 @@ impl LogLogPlot {
                 esc(&s.name)
             );
         }
+        o.push_str("</g>\n");
+        o.push_str(&legend);
         let ly = TOP + 18.0 + 18.0 * self.series.len() as f64;
         let _ = writeln!(
             o,
             "<circle cx=\"{:.1}\" cy=\"{ly:.1}\" r=\"3.5\" fill=\"white\" stroke=\"black\" \
              stroke-width=\"1.5\"/><text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\">noise-dominated \
-             (|e| &lt; 2 SE)</text>\n<text x=\"{lx:.1}\" y=\"{:.1}\" font-size=\"11\">bars: ±1 SE, \
-             cut at a tenth below</text>",
+             (|e| &lt; 2 SE)</text>\n<text x=\"{lx:.1}\" y=\"{:.1}\" font-size=\"11\">bars: ±1 SE \
+             (lower end cut at y/10)</text>",
             lx + 12.0,
             lx + 30.0,
             ly + 4.0,
@@ -181,6 +212,16 @@ impl LogLogPlot {
 mod tests {
     use super::*;
 
+    /// Decade ticks over a wide range; 2× and 5× ticks where fewer than three decades show.
+    #[test]
+    fn ticks_cover_the_range() {
+        let t = log_ticks(-5.1, -1.9);
+        assert_eq!(t.len(), 4);
+        assert_eq!(tick_label(t[0]), "1e-5");
+        let t: Vec<String> = log_ticks(-2.1, -0.9).into_iter().map(tick_label).collect();
+        assert_eq!(t, ["1e-2", "2e-2", "5e-2", "1e-1"]);
+    }
+
     #[test]
     fn svg_has_axes_series_and_skips_non_positive_points() {
         let p = LogLogPlot {
@@ -194,7 +235,7 @@ mod tests {
         };
         let s = p.to_svg();
         assert!(s.starts_with("<svg") && s.ends_with("</svg>\n"));
-        assert!(s.contains("t &lt;1&gt;") && s.contains("dt (s)") && s.contains("1e-4"));
+        assert!(s.contains("t &lt;1&gt;") && s.contains("dt (s)") && s.contains(">1e-4<"));
         // two drawn points, one legend marker, the legend's noise marker
         assert_eq!(s.matches("<circle").count(), 4);
         // the first point (1e-2 ± 1e-3) is filled; a point within 2 SE of zero is hollow

@@ -12,12 +12,17 @@ use nalgebra::Vector3;
 /// Shortest filament kept (µm): a filament that shrinks below this is removed.
 pub const MIN_LENGTH: f64 = 1e-3;
 
-/// Memory τ (s) of the load the growth law sees: the time δ/v0 a free plus end takes to add
-/// one monomer of the ratchet size δ = kT/f0 (2.5 nm, τ = 2.5 ms at kT = 0.0042 pN·µm,
-/// f0 = 1.68 pN, v0 = 1 µm/s). 0 (the instantaneous load) when kT = 0, f0 = ∞ or v0 = 0.
+/// Ratchet step a (µm): the length one monomer adds in the growth model, "half a G-actin"
+/// (REFERENCE.md §1: f0 = kT/a = 1.68 pN at kT = 0.0042 pN·µm).
+pub const RATCHET_STEP: f64 = 0.0025;
+
+/// Memory τ (s) of the load the growth law sees: the time a/v0 a free plus end takes to add
+/// one monomer ([`RATCHET_STEP`]; 2.5 ms at v0 = 1 µm/s, 1/k₊ of REFERENCE.md §2a). 0 (the
+/// instantaneous load) when kT = 0 (nothing to average), f0 = ∞ (the law ignores the load)
+/// or v0 = 0.
 ///
-/// Why: the ratchet law is itself a thermal average. With f0 = kT/δ, e^(−f/f0) is the fraction
-/// of time the thermally fluctuating gap at the tip is open by δ under a mean load f (the
+/// Why: the ratchet law is itself a thermal average. With f0 = kT/a, e^(−f/f0) is the fraction
+/// of time the thermally fluctuating gap at the tip is open by a under a mean load f (the
 /// Brownian ratchet), so its f is the load averaged over the tip's fast fluctuations. Fed the
 /// instantaneous force of each step, the simulation averages the exponential a second time over
 /// the fluctuations it resolves: at stall ⟨e^(−f/f0)⟩ = v_dep/v0 then holds the mean load above
@@ -27,15 +32,21 @@ pub const MIN_LENGTH: f64 = 1e-3;
 /// 1e-5 s and +1.9% at 2.5e-6 s. Averaged over τ ≫ 30 µs the variance the law sees falls by
 /// ~30 µs/τ and the mean load is f_s within 2e-4 at every dt from 5e-3 to 2.5e-6 s
 /// (ACCURACY.md, `stall` family; τ/10 leaves +0.2% at 1e-5 s, 10·τ the same as τ), while loads
-/// that change slower than τ (the approach to a wall, a moving lid) are followed. Rejected by
-/// measurement: a rate from the work of adding δ against the contact, v0·e^(−ΔE/kT) with
-/// ΔE = δ·f + K·δ²/2, which has the thermodynamic stall only when the length itself
-/// fluctuates thermally (discrete monomers); with deterministic growth the K·δ²/2 term shifts
-/// the stall load by −K·δ/2 (2.62 pN, −32%, against a 1000 pN/µm wall). Averaging over the step
-/// alone tends to the instantaneous load as dt → 0 and keeps the bias.
+/// that change slower than τ (the approach to a wall, a moving lid) are followed.
+///
+/// τ uses the model's step a, not kT/f0: the two agree at the reference f0, but a scene's f0
+/// may be phenomenological (the stall-force scans of `actinet figure fig4` go down to
+/// f_s = 0.02 pN, where kT/f0 would be 0.48 µm and τ half a second); a/v0 keeps the memory at
+/// the time of one monomer, the time over which a plus end can grow by a at most.
+///
+/// Rejected by measurement: a rate from the work of adding a against the contact,
+/// v0·e^(−ΔE/kT) with ΔE = a·f + K·a²/2, which has the thermodynamic stall only when the length
+/// itself fluctuates thermally (discrete monomers); with deterministic growth the K·a²/2 term
+/// shifts the stall load by −K·a/2 (2.62 pN, −32%, against a 1000 pN/µm wall). Averaging over
+/// the step alone tends to the instantaneous load as dt → 0 and keeps the bias.
 pub fn load_memory(kt: f64, f0: f64, v0: f64) -> f64 {
     if kt > 0.0 && f0.is_finite() && v0 > 0.0 {
-        kt / (f0 * v0)
+        RATCHET_STEP / v0
     } else {
         0.0
     }
@@ -143,6 +154,9 @@ mod tests {
         assert_eq!(load_memory(0.0, 1.68, 1.0), 0.0);
         assert_eq!(load_memory(0.0042, f64::INFINITY, 1.0), 0.0);
         assert_eq!(load_memory(0.0042, 1.68, 0.0), 0.0);
+        // the reference f0 = kT/a: the same memory as kT/(f0·v0), to the bit
+        assert_eq!(load_memory(0.0042, 1.68, 1.0), 0.0042 / 1.68);
+        assert_eq!(load_memory(0.0042, 0.0087, 2.0), 1.25e-3);
     }
 
     #[test]
