@@ -7,7 +7,9 @@ use super::study::{Knobs, Row, Setting};
 /// The explicit growth law contracts a plus end's load error by 1 − K·dt·|v'(F)| per step,
 /// |v'(F)| = v0·e^(−F/f0)/f0: the feedback diverges once K·dt·v0/f0 passes this value (worst
 /// case F = 0). Measured: the AFM ratchet at 0.25 pN is exact (1e-14) at K·dt·|v'| = 1.28
-/// (dt = 2.5e-3 s) and 47% off at 2.57 (dt = 5e-3 s).
+/// (dt = 2.5e-3 s) and 47% off at 2.57 (dt = 5e-3 s). With kT > 0 the growth law's load is
+/// averaged over τ = a/v0 (engine::growth::load_memory), which only raises the limit,
+/// to (4 − 2w)/w with w = 1 − e^(−dt/τ): this one stays on the safe side.
 pub const GROWTH_FEEDBACK_LIMIT: f64 = 2.0;
 
 /// `actinet check` also warns when dt is above this fraction of the growth-feedback limit
@@ -16,9 +18,10 @@ pub const GROWTH_FEEDBACK_WARN_FRACTION: f64 = 0.5;
 
 /// Largest dt (s) for a scene with steric contacts. Measured on the small network (R = 0.1
 /// µm, 0.6 s, 3 seeds, reference dt = 2.5e-4 s): up to 1e-3 s every observable is within two
-/// standard errors of the reference (velocity at 64 Pa −0.14 ± 0.11 v0 at 1e-3 s); at 2e-3 s
-/// the velocity at 64 Pa is 0.47 ± 0.19 v0 low, at 5e-3 s 0.53 ± 0.10 v0 low and the density
-/// at 1273 Pa 41 ± 13% low.
+/// standard errors of the reference (velocity at 64 Pa +0.09 ± 0.17 v0 at 1e-3 s); at 2e-3 s
+/// the velocity at 64 Pa is 0.21 ± 0.09 v0 low, at 5e-3 s 0.35 ± 0.06 v0 low and the density
+/// at 1273 Pa 51 ± 9% low (study of the current solver; the first, slower one gave 0.47 ± 0.19,
+/// 0.53 ± 0.10 and 41 ± 13%).
 pub const MAX_STERIC_DT: f64 = 1e-3;
 
 /// Fewest `solver.contact_iterations` for a scene with steric contacts: with fewer, contact
@@ -69,7 +72,8 @@ fn measured(rows: &[Row], observable: &str, setting: Setting, value: f64) -> Str
             if r.stderr == 0.0 {
                 format!("{:+.1}%, deterministic", 100.0 * r.error)
             } else {
-                format!("{:+.1} ± {:.1}%", 100.0 * r.error, 100.0 * r.stderr)
+                let d = super::report::percent_decimals(r.stderr);
+                format!("{:+.d$} ± {:.d$}%", 100.0 * r.error, 100.0 * r.stderr)
             }
         })
 }
@@ -89,17 +93,20 @@ pub fn recommendations_markdown(rows: &[Row]) -> String {
          K·v·dt (1 pN at 1 µm/s) above its target while the tips feel the target exactly \
          (lid force at 2 pN: {}).\n\
          * **Publication figures** (network velocity and density): {}. For thermal bending \
-         fluctuations use dt ≤ 1e-4 s (mode 2 of a 1 µm filament: {} at 1e-4 s). The thermal \
-         stall force against a stiff wall is {} of f_s at the default 5e-4 s and {} at \
-         dt = {finest:e} s: resolving the tip's fast fluctuations (relaxation time ~7 µs) adds \
-         a bias of the ratchet law averaged over them, so the closed form is reached at large \
-         dt, not as dt → 0.\n",
+         fluctuations use dt ≤ 1e-4 s (mode 2 of a 1 µm filament: {} at 1e-4 s). Thermal \
+         stall against a stiff wall, at any dt: the load on the plus end is {} of f_s at the \
+         default 5e-4 s and {} at dt = {finest:e} s (the growth law averages the load over one \
+         monomer time, engine::growth::load_memory); the wall force exceeds it by the tip's \
+         thermal tilt, which the implicit step damps at large dt: {} of its dt → 0 limit \
+         f_s/⟨cos θ⟩ at 5e-4 s, {} at {finest:e} s.\n",
         knobs_line(&QUICK),
         m("network_velocity_64Pa", QUICK.dt),
         m("bending_mode2_variance", QUICK.dt),
         m("lid_force", QUICK.dt),
         knobs_line(&PUBLICATION),
         m("bending_mode2_variance", 1e-4),
+        m("stall_load_thermal", 5e-4),
+        m("stall_load_thermal", finest),
         m("stall_force_thermal", 5e-4),
         m("stall_force_thermal", finest),
     )

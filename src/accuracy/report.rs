@@ -3,7 +3,7 @@
 
 use super::limits;
 use super::stats::log_log_slope;
-use super::study::{csv, Row, Scale, Setting};
+use super::study::{csv, Row, Scale, Setting, StudyTime};
 use super::svg::{LogLogPlot, Series};
 use super::FAMILIES;
 use std::fmt::Write;
@@ -82,7 +82,7 @@ fn plot(rows: &[Row], setting: Setting, against_cost: bool) -> Option<LogLogPlot
                 .filter(|r| r.error.abs() >= FIT_MIN_ERROR)
                 .map(|r| {
                     let x = if against_cost {
-                        r.cost.wall_per_sim_s()
+                        r.cost.cpu_per_sim_s()
                     } else {
                         r.value
                     };
@@ -101,7 +101,7 @@ fn plot(rows: &[Row], setting: Setting, against_cost: bool) -> Option<LogLogPlot
     let (title, x_label) = if against_cost {
         (
             format!("error vs cost, {} varied", setting.key()),
-            "cost (wall seconds per simulated second)".to_string(),
+            "cost (CPU seconds per simulated second, one core)".to_string(),
         )
     } else {
         (
@@ -112,7 +112,7 @@ fn plot(rows: &[Row], setting: Setting, against_cost: bool) -> Option<LogLogPlot
     Some(LogLogPlot {
         title,
         x_label,
-        y_label: "|relative error| (bars: 1 SE; < 1e-9 omitted)".into(),
+        y_label: "|relative error| (rounding-level errors < 1e-9 omitted)".into(),
         series,
     })
 }
@@ -125,7 +125,7 @@ fn write_file(path: &Path, text: &str) -> Result<(), String> {
 }
 
 /// Writes `accuracy.csv`, the plots and `ACCURACY.md` into `dir` (created if needed).
-pub fn write(dir: &Path, scale: Scale, rows: &[Row], wall_s: f64) -> Result<(), String> {
+pub fn write(dir: &Path, scale: Scale, rows: &[Row], time: &StudyTime) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     write_file(&dir.join("accuracy.csv"), &csv(rows))?;
     let mut plots = Vec::new();
@@ -144,8 +144,78 @@ pub fn write(dir: &Path, scale: Scale, rows: &[Row], wall_s: f64) -> Result<(), 
     }
     write_file(
         &dir.join("ACCURACY.md"),
-        &markdown(scale, rows, wall_s, &plots),
+        &markdown(scale, rows, time, &plots),
     )
+}
+
+/// Decimals that show a percentage whose standard error is `se` (relative) to its first
+/// significant digit: 1 for SE ≥ 0.1%, up to 4.
+pub fn percent_decimals(se: f64) -> usize {
+    let p = 100.0 * se;
+    if p > 0.0 && p.is_finite() {
+        (-p.log10()).ceil().clamp(1.0, 4.0) as usize
+    } else {
+        1
+    }
+}
+
+/// Error to resolve in [`noise_markdown`]'s estimate of the runs needed (relative).
+const RESOLVE_ERROR: f64 = 0.05;
+
+/// The "where noise dominates" section: per family with statistical errors, the finished rows
+/// within 2 SE of the reference, those above it, and, from the median standard error, how many
+/// times the runs it would take to resolve a [`RESOLVE_ERROR`] error at 2 SE (SE ∝ 1/√runs).
+pub fn noise_markdown(rows: &[Row]) -> String {
+    let mut o = String::new();
+    for f in FAMILIES {
+        let stat: Vec<&Row> = rows
+            .iter()
+            .filter(|r| r.family == f.name && r.ok() && r.stderr > 0.0)
+            .collect();
+        if stat.is_empty() {
+            continue;
+        }
+        let noisy = stat.iter().filter(|r| r.noise_dominated()).count();
+        let mut se: Vec<f64> = stat.iter().map(|r| r.stderr).collect();
+        se.sort_by(f64::total_cmp);
+        let median = se[se.len() / 2];
+        let _ = write!(
+            o,
+            "* **{}**: {noisy} of {} rows noise-dominated (median SE {:.d$}%)",
+            f.name,
+            stat.len(),
+            100.0 * median,
+            d = percent_decimals(median)
+        );
+        let above: Vec<String> = stat
+            .iter()
+            .filter(|r| !r.noise_dominated())
+            .map(|r| {
+                format!(
+                    "{} = {} {} ({:+.d$} ± {:.d$}%)",
+                    r.setting.key(),
+                    r.value,
+                    r.observable,
+                    100.0 * r.error,
+                    100.0 * r.stderr,
+                    d = percent_decimals(r.stderr)
+                )
+            })
+            .collect();
+        if !above.is_empty() && noisy * 2 > stat.len() {
+            let _ = write!(o, "; above noise: {}", above.join(", "));
+        }
+        let factor = (2.0 * median / RESOLVE_ERROR).powi(2);
+        if factor > 2.0 {
+            let _ = write!(
+                o,
+                "; resolving a {:.0}% error at 2 SE would take about {factor:.0}× the runs",
+                100.0 * RESOLVE_ERROR
+            );
+        }
+        o += ".\n";
+    }
+    o
 }
 
 fn fmt_err(r: &Row) -> String {
@@ -159,7 +229,12 @@ fn fmt_err(r: &Row) -> String {
 }
 
 /// The text of `ACCURACY.md`.
-pub fn markdown(scale: Scale, rows: &[Row], wall_s: f64, plots: &[(Setting, String)]) -> String {
+pub fn markdown(
+    scale: Scale,
+    rows: &[Row],
+    time: &StudyTime,
+    plots: &[(Setting, String)],
+) -> String {
     let mut o = String::new();
     let mode = match scale {
         Scale::Quick => "quick mode (`actinet accuracy --quick`)",
@@ -168,12 +243,14 @@ pub fn markdown(scale: Scale, rows: &[Row], wall_s: f64, plots: &[(Setting, Stri
     let _ = writeln!(
         o,
         "# Accuracy: what each setting costs and what it buys\n\n\
-         Generated by {mode} in {wall_s:.0} s of wall time on one core; the numbers are this \
+         Generated by {mode} in {:.0} s of wall time on one core of a shared machine ({:.0} s \
+         of CPU: its running time on an unloaded core); the numbers are this \
          run's. Errors are relative, (measured − reference)/|reference|, with one standard \
          error from seeded replicates (or batch means); a row is *noise-dominated* when \
-         |error| < 2·SE. Cost is the stepping wall time of the runs behind the row, per \
-         simulated second and per vertex-step; it is wall-clock time on the machine that ran the \
-         study, including any other load on it.\n"
+         |error| < 2·SE. Cost is the CPU time of the (single-threaded) runs behind the row spent \
+         stepping, per simulated second and per vertex-step: their wall time on an unloaded \
+         core, not inflated by other load on the machine.\n",
+        time.wall_s, time.cpu_s
     );
     o += "## Observables and references\n\n";
     for f in FAMILIES {
@@ -195,10 +272,27 @@ pub fn markdown(scale: Scale, rows: &[Row], wall_s: f64, plots: &[(Setting, Stri
             used.join(", ")
         );
     }
-    o += "\nA negative order means the error grows as dt falls: the implicit step damps thermal \
-          fluctuations at large dt, and resolving them at small dt reveals a physical bias of the \
-          model against the deterministic closed form (the thermal stall and ratchet), not a \
-          discretisation error.\n";
+    let negative: Vec<&str> = orders(rows, Setting::Dt)
+        .iter()
+        .filter(|o| o.slope < 0.0)
+        .map(|o| o.observable)
+        .collect();
+    if !negative.is_empty() {
+        let _ = writeln!(
+            o,
+            "\nA negative order ({}) means the error grows as dt falls, towards a limit that is \
+             not zero: the implicit step damps thermal fluctuations at large dt, and resolving \
+             them at small dt reveals a small bias of the model against the closed form, not a \
+             discretisation error.{}",
+            negative.join(", "),
+            if negative.contains(&"stall_load_thermal") {
+                " For the stall load it is the +2e-4 of f_s that the averaged load's own residual \
+                 fluctuation leaves, var(f̄)/(2·f0) (engine::growth::load_memory)."
+            } else {
+                ""
+            }
+        );
+    }
     let seg = orders(rows, Setting::Segmentation);
     if !seg.is_empty() {
         o += "\nOrder in the segmentation, same rule:\n\n| observable | order | ds used (µm) |\n|---|---|---|\n";
@@ -213,6 +307,15 @@ pub fn markdown(scale: Scale, rows: &[Row], wall_s: f64, plots: &[(Setting, Stri
             );
         }
     }
+    o += "\n## Where noise dominates\n\n\
+          A row is noise-dominated when |error| < 2 SE: the setting's effect, if any, is below \
+          what the study's runs resolve, and its plot marker is hollow (for an observable with a \
+          closed form, noise-dominated at every setting means exact to the study's resolution). \
+          The standard error \
+          falls only as 1/√runs, so where the estimate below asks for many times the runs, a \
+          modest increase in seeds or duration does not change the verdict (for the network: \
+          its dt convergence shows only where it is listed above noise).\n\n";
+    o += &noise_markdown(rows);
     o += "\n## Recommended settings\n\n";
     o += &limits::recommendations_markdown(rows);
     o += "\n## Limits of the method (used by `actinet check`)\n\n";
@@ -221,7 +324,7 @@ pub fn markdown(scale: Scale, rows: &[Row], wall_s: f64, plots: &[(Setting, Stri
     for (s, name) in plots {
         let _ = writeln!(o, "![{}]({name})\n", s.key());
     }
-    o += "## Table\n\n| setting | value | observable | error ± SE | noise | wall s / sim s | µs / vertex-step | status |\n|---|---|---|---|---|---|---|---|\n";
+    o += "## Table\n\n| setting | value | observable | error ± SE | noise | CPU s / sim s | µs / vertex-step | status |\n|---|---|---|---|---|---|---|---|\n";
     for r in rows {
         let _ = writeln!(
             o,
@@ -235,7 +338,7 @@ pub fn markdown(scale: Scale, rows: &[Row], wall_s: f64, plots: &[(Setting, Stri
             } else {
                 ""
             },
-            r.cost.wall_per_sim_s(),
+            r.cost.cpu_per_sim_s(),
             r.cost.us_per_vertex_step(),
             r.status.chars().take(90).collect::<String>()
         );
