@@ -238,7 +238,7 @@ impl Mechanics {
         let mut ax = vec![0.0; self.dx.len()];
         apply_system(
             &self.blocks,
-            &self.cross,
+            self.by_filament(),
             couplings,
             &self.dx,
             &mut ax,
@@ -476,6 +476,13 @@ impl Mechanics {
         out
     }
 
+    fn by_filament(&self) -> CouplingsByFilament<'_> {
+        CouplingsByFilament {
+            start: &self.coupling_start,
+            index: &self.coupling_index,
+        }
+    }
+
     /// Indexes the active couplings by filament (CSR) and lists those crossing filaments.
     fn index_couplings(&mut self, couplings: &[Coupling]) {
         let nf = self.blocks.len();
@@ -601,11 +608,14 @@ impl Mechanics {
         pool: Option<&rayon::ThreadPool>,
     ) -> cg::CgInfo {
         let blocks = &self.blocks;
-        let cross = &self.cross;
+        let by_filament = CouplingsByFilament {
+            start: &self.coupling_start,
+            index: &self.coupling_index,
+        };
         let order = &self.order;
         let (mobility, bound) = (&self.mobility, self.brownian_bound);
         let apply =
-            |x: &[f64], out: &mut [f64]| apply_system(blocks, cross, couplings, x, out, pool);
+            |x: &[f64], out: &mut [f64]| apply_system(blocks, by_filament, couplings, x, out, pool);
         let precondition = |r: &[f64], z: &mut [f64]| {
             z.copy_from_slice(r);
             forest_solve(blocks, order, z, pool);
@@ -629,42 +639,50 @@ impl Mechanics {
     }
 }
 
+/// The active couplings touching each filament, in coupling order (CSR: those of filament f
+/// are `index[start[f]..start[f + 1]]`).
+#[derive(Clone, Copy)]
+struct CouplingsByFilament<'a> {
+    start: &'a [u32],
+    index: &'a [u32],
+}
+
 /// out = A·x for the whole system: every filament block plus the cross-filament parts of the
-/// couplings listed in `cross`.
+/// couplings. Each filament gathers what its own coordinates receive (its block, then its
+/// cross couplings in coupling order), so filaments run in parallel and the sums do not
+/// depend on the threads.
 fn apply_system(
     blocks: &[Block],
-    cross: &[u32],
+    by_filament: CouplingsByFilament<'_>,
     couplings: &[Coupling],
     x: &[f64],
     out: &mut [f64],
     pool: Option<&rayon::ThreadPool>,
 ) {
-    block_mul(blocks, x, out, pool);
-    for &ci in cross {
-        let cp = &couplings[ci as usize];
-        let len = cp.len as usize;
-        for a in 0..len {
-            let va = 3 * cp.vertex[a] as usize;
-            let mut acc = Vector3::zeros();
-            for b in 0..len {
-                if cp.filament[b] == cp.filament[a] {
-                    continue;
-                }
-                let vb = 3 * cp.vertex[b] as usize;
-                acc += cp.block_apply(a, b, &Vector3::new(x[vb], x[vb + 1], x[vb + 2]));
-            }
-            out[va] += acc.x;
-            out[va + 1] += acc.y;
-            out[va + 2] += acc.z;
-        }
-    }
-}
-
-fn block_mul(blocks: &[Block], x: &[f64], out: &mut [f64], pool: Option<&rayon::ThreadPool>) {
     let parts = split_lengths(out, blocks.iter().map(|b| 3 * b.n));
-    let jobs: Vec<_> = parts.into_iter().zip(blocks.iter()).collect();
-    run_par(pool, jobs, |(y, blk)| {
+    let jobs: Vec<_> = parts.into_iter().zip(blocks.iter()).enumerate().collect();
+    run_par(pool, jobs, |(fi, (y, blk))| {
         let off = 3 * blk.first;
         blk.matrix.mul(&x[off..off + 3 * blk.n], y);
+        let mine = fi as u32;
+        let range = by_filament.start[fi] as usize..by_filament.start[fi + 1] as usize;
+        for &ci in &by_filament.index[range] {
+            let cp = &couplings[ci as usize];
+            if !cp.is_cross() {
+                continue;
+            }
+            let len = cp.len as usize;
+            for a in (0..len).filter(|&a| cp.filament[a] == mine) {
+                let mut acc = Vector3::zeros();
+                for b in (0..len).filter(|&b| cp.filament[b] != mine) {
+                    let vb = 3 * cp.vertex[b] as usize;
+                    acc += cp.block_apply(a, b, &Vector3::new(x[vb], x[vb + 1], x[vb + 2]));
+                }
+                let la = 3 * (cp.vertex[a] as usize - blk.first);
+                y[la] += acc.x;
+                y[la + 1] += acc.y;
+                y[la + 2] += acc.z;
+            }
+        }
     });
 }
