@@ -5,6 +5,7 @@
 //! cargo build --release
 //! cargo run --release --example cost_vs_n -- --out bench-cost [--n 250,1000,4000] \
 //!     [--threads 1,2] [--duration 0.01] [--set KEY=VALUE ...]
+//! cargo run --release --example cost_vs_n -- --out bench-cost --replot   # redraw from the CSV
 //! ```
 //!
 //! Each (N, threads) is one `target/release/actinet run` under GNU `/usr/bin/time` (user and
@@ -111,6 +112,7 @@ fn main() -> Result<(), String> {
     let mut out = PathBuf::from("bench-cost");
     let (mut ns, mut threads, mut duration) = (vec![250, 1000, 4000], vec![1, 2], 0.01);
     let mut extra = Vec::new();
+    let mut replot = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = || args.next().ok_or(format!("{a} needs a value"));
@@ -123,17 +125,61 @@ fn main() -> Result<(), String> {
                 duration = v.parse().map_err(|_| format!("--duration {v:?}"))?
             }
             "--set" => extra.push(value()?),
+            "--replot" => replot = true,
             other => return Err(format!("unknown argument {other:?}")),
         }
     }
+    let rows = if replot {
+        let rows = read_csv(&out.join("cost_vs_n.csv"))?;
+        threads = rows.iter().map(|r| r.threads).collect();
+        threads.sort_unstable();
+        threads.dedup();
+        rows
+    } else {
+        measure_all(&out, &ns, &threads, duration, &extra)?
+    };
+    report(&out, &rows, &threads, duration)
+}
+
+/// Reads back the rows of a `cost_vs_n.csv`.
+fn read_csv(path: &Path) -> Result<Vec<Row>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    text.lines()
+        .skip(1)
+        .map(|line| {
+            let f: Vec<f64> = line.split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect();
+            if f.len() != 11 {
+                return Err(format!("{}: malformed row {line:?}", path.display()));
+            }
+            Ok(Row {
+                n: f[0] as u32,
+                threads: f[1] as u32,
+                vertex_steps: f[3],
+                wall_s: f[4],
+                cpu_s: f[5],
+                peak_rss_mib: f[10],
+                cg_per_solve: f[9],
+                solves_per_step: f[8],
+            })
+        })
+        .collect()
+}
+
+fn measure_all(
+    out: &Path,
+    ns: &[u32],
+    threads: &[u32],
+    duration: f64,
+    extra: &[String],
+) -> Result<Vec<Row>, String> {
     let actinet = PathBuf::from("target/release/actinet");
     if !actinet.exists() {
         return Err("build the binary first: cargo build --release".into());
     }
     let mut rows = Vec::new();
-    for &n in &ns {
-        for &t in &threads {
-            let r = measure(&actinet, &out, n, t, duration, &extra)?;
+    for &n in ns {
+        for &t in threads {
+            let r = measure(&actinet, out, n, t, duration, extra)?;
             eprintln!(
                 "N = {n}, {t} thread(s): {:.1} CPU µs per vertex-step",
                 r.cpu_us_per_vertex_step()
@@ -141,13 +187,18 @@ fn main() -> Result<(), String> {
             rows.push(r);
         }
     }
+    Ok(rows)
+}
+
+/// Writes the CSV, the plot and the Markdown table.
+fn report(out: &Path, rows: &[Row], threads: &[u32], duration: f64) -> Result<(), String> {
     let mut csv = String::from(
         "n,threads,vertices,vertex_steps,wall_s,cpu_s,cpu_us_per_vertex_step,\
          wall_us_per_vertex_step,solves_per_step,cg_iterations_per_solve,peak_rss_mib\n",
     );
     println!("| N | threads | CPU µs/vertex-step | wall µs/vertex-step | solves/step | CG iterations/solve | peak RSS (MiB) |");
     println!("|---:|---:|---:|---:|---:|---:|---:|");
-    for r in &rows {
+    for r in rows {
         csv += &format!(
             "{},{},{},{},{},{},{},{},{},{},{}\n",
             r.n,
@@ -217,11 +268,11 @@ fn main() -> Result<(), String> {
             series,
         }],
         columns: 1,
-        panel_size: (900, 600),
+        panel_size: (1000, 640),
         caption: Some(format!(
-            "scenes/bench_N1000.toml with filament.initial_count = N, run.duration = {duration} s \
-             (first steps from the random placement), dt = 5e-4 s; one run per point.\n\
-             Wall time on a machine shared with other work; CPU = user + system CPU of the process."
+            "scenes/bench_N1000.toml with filament.initial_count = N (same piston, so density grows with N),\n\
+             run.duration = {duration} s from the random placement, dt = 5e-4 s; one run per point.\n\
+             Wall time on a shared machine; CPU = user + system CPU of the process."
         )),
     };
     figure
