@@ -147,7 +147,10 @@ fn read_csv(path: &Path) -> Result<Vec<Row>, String> {
     text.lines()
         .skip(1)
         .map(|line| {
-            let f: Vec<f64> = line.split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect();
+            let f: Vec<f64> = line
+                .split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect();
             if f.len() != 11 {
                 return Err(format!("{}: malformed row {line:?}", path.display()));
             }
