@@ -4,9 +4,12 @@
 //! ```sh
 //! cargo build --release
 //! cargo run --release --example cost_vs_n -- --out bench-cost [--n 250,1000,4000] \
-//!     [--threads 1,2] [--duration 0.01] [--set KEY=VALUE ...]
+//!     [--threads 1,2] [--duration 0.01] [--fixed-density] [--set KEY=VALUE ...]
 //! cargo run --release --example cost_vs_n -- --out bench-cost --replot   # redraw from the CSV
 //! ```
+//!
+//! `--fixed-density` widens the piston with N (R = 0.5 µm·√(N/1000)) so that every N has the
+//! density of `bench_N1000`; without it N grows in the same piston (denser with N).
 //!
 //! Each (N, threads) is one `target/release/actinet run` under GNU `/usr/bin/time` (user and
 //! system CPU, peak resident memory). CPU µs per vertex-step = (user + system CPU) / vertex
@@ -113,6 +116,7 @@ fn main() -> Result<(), String> {
     let (mut ns, mut threads, mut duration) = (vec![250, 1000, 4000], vec![1, 2], 0.01);
     let mut extra = Vec::new();
     let mut replot = false;
+    let mut fixed_density = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = || args.next().ok_or(format!("{a} needs a value"));
@@ -126,6 +130,7 @@ fn main() -> Result<(), String> {
             }
             "--set" => extra.push(value()?),
             "--replot" => replot = true,
+            "--fixed-density" => fixed_density = true,
             other => return Err(format!("unknown argument {other:?}")),
         }
     }
@@ -136,9 +141,9 @@ fn main() -> Result<(), String> {
         threads.dedup();
         rows
     } else {
-        measure_all(&out, &ns, &threads, duration, &extra)?
+        measure_all(&out, &ns, &threads, duration, &extra, fixed_density)?
     };
-    report(&out, &rows, &threads, duration)
+    report(&out, &rows, &threads, duration, fixed_density)
 }
 
 /// Reads back the rows of a `cost_vs_n.csv`.
@@ -174,6 +179,7 @@ fn measure_all(
     threads: &[u32],
     duration: f64,
     extra: &[String],
+    fixed_density: bool,
 ) -> Result<Vec<Row>, String> {
     let actinet = PathBuf::from("target/release/actinet");
     if !actinet.exists() {
@@ -181,8 +187,15 @@ fn measure_all(
     }
     let mut rows = Vec::new();
     for &n in ns {
+        let mut sets = extra.to_vec();
+        if fixed_density {
+            sets.push(format!(
+                "piston.radius={}",
+                0.5 * (n as f64 / 1000.0).sqrt()
+            ));
+        }
         for &t in threads {
-            let r = measure(&actinet, out, n, t, duration, extra)?;
+            let r = measure(&actinet, out, n, t, duration, &sets)?;
             eprintln!(
                 "N = {n}, {t} thread(s): {:.1} CPU µs per vertex-step",
                 r.cpu_us_per_vertex_step()
@@ -194,7 +207,13 @@ fn measure_all(
 }
 
 /// Writes the CSV, the plot and the Markdown table.
-fn report(out: &Path, rows: &[Row], threads: &[u32], duration: f64) -> Result<(), String> {
+fn report(
+    out: &Path,
+    rows: &[Row],
+    threads: &[u32],
+    duration: f64,
+    fixed_density: bool,
+) -> Result<(), String> {
     let mut csv = String::from(
         "n,threads,vertices,vertex_steps,wall_s,cpu_s,cpu_us_per_vertex_step,\
          wall_us_per_vertex_step,solves_per_step,cg_iterations_per_solve,peak_rss_mib\n",
@@ -252,7 +271,7 @@ fn report(out: &Path, rows: &[Row], threads: &[u32], duration: f64) -> Result<()
         }
     }
     series.push(Series {
-        label: Some("C++ engine (DESIGN.md), wall".into()),
+        label: Some("C++ engine (DESIGN.md, fixed piston), wall".into()),
         points: vec![(250.0, 6.4), (1000.0, 16.7), (4000.0, 28.9)],
         mark: Mark::Points,
         color: 0,
@@ -273,9 +292,14 @@ fn report(out: &Path, rows: &[Row], threads: &[u32], duration: f64) -> Result<()
         columns: 1,
         panel_size: (1000, 640),
         caption: Some(format!(
-            "scenes/bench_N1000.toml with filament.initial_count = N (same piston, so density grows with N),\n\
+            "scenes/bench_N1000.toml with filament.initial_count = N ({}),\n\
              run.duration = {duration} s from the random placement, dt = 5e-4 s; one run per point.\n\
-             Wall time on a shared machine; CPU = user + system CPU of the process."
+             Wall time on a shared machine; CPU = user + system CPU of the process.",
+            if fixed_density {
+                "R = 0.5 µm·√(N/1000): fixed density"
+            } else {
+                "same piston, so density grows with N"
+            }
         )),
     };
     figure
