@@ -588,10 +588,10 @@ mod tests {
         assert!((m - 0.0589).abs() < 2e-4, "{m}");
     }
 
-    /// The forest preconditioner is an exact solve when no coupling closes a cycle, and the
-    /// conjugate gradient finishes the job otherwise: either way the last solve of every step
-    /// satisfies the full system to the solver tolerance. Checked on a small branched network
-    /// with steric contacts (seeded; covers branch, steric-tree and loose couplings).
+    /// The contact-space solve meets the solver tolerance with the full operator (blocks plus
+    /// every coupling) at the last solve of every step. Checked on a small branched network
+    /// with steric contacts (seeded), on steps with branch junctions alone and on steps with
+    /// junctions and steric contacts together.
     #[test]
     fn every_solve_meets_the_tolerance_with_the_full_operator() {
         let text =
@@ -604,20 +604,25 @@ mod tests {
         ];
         let (scene, _) = Scene::from_toml_with_overrides(&text, "piston.toml", &set).unwrap();
         let mut sim = Simulation::new(scene);
-        let (mut with_loose, mut exact_only) = (0, 0);
+        let (mut with_steric, mut branches_only) = (0, 0);
         for _ in 0..400 {
             sim.step().unwrap();
             let r = sim.mechanics.true_relative_residual(&sim.couplings);
             assert!(r < 1e-7, "step {}: true residual {r:e}", sim.world.step);
-            if sim.mechanics.loose_couplings() > 0 {
-                with_loose += 1;
-            } else if sim.couplings.iter().any(|c| c.active && c.is_cross()) {
-                exact_only += 1;
+            let active = |unilateral: bool| {
+                sim.couplings
+                    .iter()
+                    .any(|c| c.active && c.unilateral == unilateral)
+            };
+            if active(true) {
+                with_steric += 1;
+            } else if active(false) {
+                branches_only += 1;
             }
         }
         assert!(
-            with_loose > 0 && exact_only > 0,
-            "{with_loose} {exact_only}"
+            with_steric > 0 && branches_only > 0,
+            "{with_steric} {branches_only}"
         );
     }
 }

@@ -130,15 +130,22 @@ impl BandedSpd {
     /// Solves L·Lᵀ·x = b in place, `self` being a factor from [`BandedSpd::factorize`]. Both
     /// sweeps read the factor row by row.
     pub fn solve_factored(&self, b: &mut [f64]) {
+        self.forward(b, 0);
+        self.backward(b);
+    }
+
+    /// Forward sweep y = L⁻¹·b in place, for a `b` that is zero before row `start` (those rows
+    /// stay zero and are skipped).
+    pub fn forward(&self, b: &mut [f64], start: usize) {
         let w = self.half_bandwidth;
         if w == FAST_BANDWIDTH {
-            return self.solve_factored_w8(b);
+            return self.forward_w8(b, start);
         }
         let stride = w + 1;
         let n = self.dim;
         let b = &mut b[..n];
-        // forward: L·y = b, row i · (y_{i−1}, y_{i−2}, …)
-        for (i, row) in self.data.chunks_exact(stride).enumerate() {
+        // row i · (y_{i−1}, y_{i−2}, …)
+        for (i, row) in self.data.chunks_exact(stride).enumerate().skip(start) {
             let reach = w.min(i);
             let mut s = b[i];
             for (d, &l) in row[1..=reach].iter().enumerate() {
@@ -146,7 +153,18 @@ impl BandedSpd {
             }
             b[i] = s * row[0];
         }
-        // backward: Lᵀ·x = y; once x_i is known, remove it from the rows above
+    }
+
+    /// Backward sweep x = L⁻ᵀ·y in place.
+    pub fn backward(&self, b: &mut [f64]) {
+        let w = self.half_bandwidth;
+        if w == FAST_BANDWIDTH {
+            return self.backward_w8(b);
+        }
+        let stride = w + 1;
+        let n = self.dim;
+        let b = &mut b[..n];
+        // once x_i is known, remove it from the rows above
         for (i, row) in self.data.chunks_exact(stride).enumerate().rev() {
             let xi = b[i] * row[0];
             b[i] = xi;
@@ -156,30 +174,32 @@ impl BandedSpd {
             }
         }
     }
-    /// [`BandedSpd::solve_factored`] for half-bandwidth 8. Past the first rows each sweep
-    /// keeps its last eight unknowns in registers, sums the seven far terms of a row in two
-    /// chains and subtracts the nearest term last, so the dependency from one row to the
-    /// next is one multiply–subtract (the generic sweep waits on eight). The results differ
-    /// from the generic sweep by rounding only.
-    fn solve_factored_w8(&self, b: &mut [f64]) {
+
+    /// [`BandedSpd::forward`] for half-bandwidth 8. Past the first rows the sweep keeps its
+    /// last eight unknowns in registers, sums the seven far terms of a row in two chains and
+    /// subtracts the nearest term last, so the dependency from one row to the next is one
+    /// multiply–subtract (the generic sweep waits on eight). The results differ from the
+    /// generic sweep by rounding only.
+    fn forward_w8(&self, b: &mut [f64], start: usize) {
         const S: usize = 9;
         let n = self.dim;
         let b = &mut b[..n];
         let data = &self.data[..n * S];
-        // forward: L·y = b
-        for i in 0..8.min(n) {
+        let head = (start + 8).min(n);
+        for i in start..head {
             let row = &data[i * S..(i + 1) * S];
             let mut s = b[i];
-            for d in 0..i {
+            for d in 0..i.min(8) {
                 s -= row[1 + d] * b[i - 1 - d];
             }
             b[i] = s * row[0];
         }
-        if n > 8 {
+        if n > head {
             // w_d = y_{i−1−d}
-            let (mut w0, mut w1, mut w2, mut w3) = (b[7], b[6], b[5], b[4]);
-            let (mut w4, mut w5, mut w6, mut w7) = (b[3], b[2], b[1], b[0]);
-            for (bi, row) in b[8..].iter_mut().zip(data[8 * S..].chunks_exact(S)) {
+            let h = head;
+            let (mut w0, mut w1, mut w2, mut w3) = (b[h - 1], b[h - 2], b[h - 3], b[h - 4]);
+            let (mut w4, mut w5, mut w6, mut w7) = (b[h - 5], b[h - 6], b[h - 7], b[h - 8]);
+            for (bi, row) in b[h..].iter_mut().zip(data[h * S..].chunks_exact(S)) {
                 let l: &[f64; S] = row.try_into().unwrap();
                 let odd = l[2] * w1 + l[4] * w3 + l[6] * w5 + l[8] * w7;
                 let even = l[3] * w2 + l[5] * w4 + l[7] * w6;
@@ -188,7 +208,15 @@ impl BandedSpd {
                 (w7, w6, w5, w4, w3, w2, w1, w0) = (w6, w5, w4, w3, w2, w1, w0, y);
             }
         }
-        // backward: Lᵀ·x = y by columns, x_i = (y_i − Σ_d L[i+1+d][i]·x_{i+1+d})/L_ii
+    }
+
+    /// [`BandedSpd::backward`] for half-bandwidth 8, by columns:
+    /// x_i = (y_i − Σ_d L[i+1+d][i]·x_{i+1+d})/L_ii, with the same register scheme.
+    fn backward_w8(&self, b: &mut [f64]) {
+        const S: usize = 9;
+        let n = self.dim;
+        let b = &mut b[..n];
+        let data = &self.data[..n * S];
         let tail = n.saturating_sub(8);
         for i in (tail..n).rev() {
             let mut s = b[i];
@@ -276,6 +304,43 @@ mod tests {
             f.solve_factored(&mut y);
             for i in 0..n {
                 assert!((y[i] - x[i]).abs() < 1e-12, "solve n={n} row {i}");
+            }
+        }
+    }
+
+    /// A forward sweep that skips the leading zero rows of its right-hand side gives the
+    /// full sweep's result, in both kernels.
+    #[test]
+    fn forward_from_a_later_row_matches_the_full_sweep() {
+        for (n, w) in [(33, FAST_BANDWIDTH), (20, 3)] {
+            let mut a = BandedSpd::default();
+            a.reset(n, w);
+            for i in 0..n {
+                a.add(i, i, 12.0 + (i % 4) as f64);
+                for d in 1..=w.min(i) {
+                    a.add(i, i - d, ((i + 2 * d) % 7) as f64 / 7.0 - 0.4);
+                }
+            }
+            a.factorize().unwrap();
+            for start in [0, 1, 5, 9, 12, n - 1] {
+                let b: Vec<f64> = (0..n)
+                    .map(|i| {
+                        if i < start {
+                            0.0
+                        } else {
+                            (i as f64 * 0.9).sin()
+                        }
+                    })
+                    .collect();
+                let (mut full, mut skip) = (b.clone(), b);
+                a.forward(&mut full, 0);
+                a.forward(&mut skip, start);
+                for i in 0..n {
+                    assert!(
+                        (full[i] - skip[i]).abs() < 1e-14,
+                        "n={n} start={start} row {i}"
+                    );
+                }
             }
         }
     }

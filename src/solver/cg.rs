@@ -56,17 +56,49 @@ pub fn solve_until(
     b: &[f64],
     x: &mut [f64],
     ws: &mut CgWorkspace,
+    apply: impl FnMut(&[f64], &mut [f64]),
+    precondition: impl FnMut(&[f64], &mut [f64]),
+    good_enough: impl Fn(&[f64]) -> bool,
+) -> CgInfo {
+    let bnorm = dot(b, b).sqrt();
+    let measure = |r: &[f64]| {
+        let rel = if bnorm == 0.0 {
+            0.0
+        } else {
+            dot(r, r).sqrt() / bnorm
+        };
+        (rel, rel <= params.tolerance || good_enough(r))
+    };
+    solve_measured(
+        params.max_iterations,
+        b,
+        x,
+        ws,
+        apply,
+        precondition,
+        measure,
+    )
+}
+
+/// Conjugate gradient with a caller's stopping rule: `measure(r)` returns the residual to
+/// report (any scale) and whether r = b − A·x is good enough. Used when the residual that
+/// matters is not that of the system being iterated (a Schur complement's, for instance).
+/// A zero right-hand side returns x = 0 at once.
+pub fn solve_measured(
+    max_iterations: u32,
+    b: &[f64],
+    x: &mut [f64],
+    ws: &mut CgWorkspace,
     mut apply: impl FnMut(&[f64], &mut [f64]),
     mut precondition: impl FnMut(&[f64], &mut [f64]),
-    good_enough: impl Fn(&[f64]) -> bool,
+    mut measure: impl FnMut(&[f64]) -> (f64, bool),
 ) -> CgInfo {
     let n = b.len();
     for v in [&mut ws.r, &mut ws.z, &mut ws.p, &mut ws.q] {
         v.clear();
         v.resize(n, 0.0);
     }
-    let bnorm = dot(b, b).sqrt();
-    if bnorm == 0.0 {
+    if b.iter().all(|&v| v == 0.0) {
         x.fill(0.0);
         return CgInfo {
             iterations: 0,
@@ -78,8 +110,8 @@ pub fn solve_until(
     for i in 0..n {
         ws.r[i] = b[i] - ws.q[i];
     }
-    let mut rel = dot(&ws.r, &ws.r).sqrt() / bnorm;
-    if rel <= params.tolerance || good_enough(&ws.r) {
+    let (mut rel, done) = measure(&ws.r);
+    if done {
         return CgInfo {
             iterations: 0,
             relative_residual: rel,
@@ -89,7 +121,7 @@ pub fn solve_until(
     precondition(&ws.r, &mut ws.z);
     ws.p.copy_from_slice(&ws.z);
     let mut rz = dot(&ws.r, &ws.z);
-    for it in 1..=params.max_iterations {
+    for it in 1..=max_iterations {
         apply(&ws.p, &mut ws.q);
         let pq = dot(&ws.p, &ws.q);
         if !(pq > 0.0) {
@@ -104,8 +136,9 @@ pub fn solve_until(
             x[i] += alpha * ws.p[i];
             ws.r[i] -= alpha * ws.q[i];
         }
-        rel = dot(&ws.r, &ws.r).sqrt() / bnorm;
-        if rel <= params.tolerance || good_enough(&ws.r) {
+        let (r, done) = measure(&ws.r);
+        rel = r;
+        if done {
             return CgInfo {
                 iterations: it,
                 relative_residual: rel,
@@ -121,7 +154,7 @@ pub fn solve_until(
         }
     }
     CgInfo {
-        iterations: params.max_iterations,
+        iterations: max_iterations,
         relative_residual: rel,
         converged: false,
     }

@@ -5,24 +5,24 @@
 //! Linearised backward Euler: (γ_v/dt·I + K)·Δx = F(x_n) + ξ, K = −∂F/∂x, with bending, the
 //! axial penalty, wall contacts, steric contacts and branch junctions all in K.
 //!
-//! The matrix is one band block per filament plus the couplings between filaments. Each block
-//! (with the parts of couplings that fall inside it) is factorised by banded Cholesky; when no
-//! coupling crosses filaments that is the exact solve, otherwise it preconditions a conjugate
-//! gradient on the whole system. Contacts (walls and steric) are chosen from the end-of-step
+//! The matrix is one band block per filament (drag, bending, axial penalty, walls), factorised
+//! by banded Cholesky, plus the couplings (steric contacts, branch junctions), each a sum of
+//! rank-one terms; the coupled system is solved exactly in the space of the couplings' forces
+//! (module `dual`), by conjugate gradient on their Schur complement. Contacts (walls and steric) are chosen from the end-of-step
 //! positions: those touching at the start of the step are in the first solve; any other found
 //! penetrated at the end of a solve joins, and the step is solved again (at most
 //! `solver.contact_iterations` solves). Contacts join but do not leave within a step, so the
 //! iteration is monotone and cannot chatter.
 
-mod forest;
+mod dual;
 
 use super::coupling::Coupling;
 use crate::physics::confinement::Walls;
 use crate::physics::constraints::{restore_lengths, ConstraintWorkspace};
 use crate::physics::{axial, bending, drag};
-use crate::solver::cg::{self, CgParams, CgWorkspace};
+use crate::solver::cg::CgParams;
 use crate::solver::BandedSpd;
-use forest::{forest_solve, TreeLink};
+use dual::{ContactSpace, Stop};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -112,41 +112,6 @@ struct Block {
     matrix: BandedSpd,
     factor: BandedSpd,
     constraints: ConstraintWorkspace,
-    /// Coupling to the parent in the forest eliminated exactly by the preconditioner.
-    tree: Option<TreeLink>,
-    /// Some child's Schur complement lands in this block (so it is factorised after them).
-    is_parent: bool,
-    /// Factorised (and W computed) in the parallel phase.
-    factored: bool,
-}
-
-impl Block {
-    /// Neither child nor parent in the forest: solved on its own.
-    fn independent(&self) -> bool {
-        self.tree.is_none() && !self.is_parent
-    }
-
-    /// Factorises the (updated) block and, for a child, computes W = A'⁻¹·C.
-    fn factor_own(&mut self) -> bool {
-        if self.factor.factorize().is_err() {
-            return false;
-        }
-        let dim = 3 * self.n;
-        if let Some(link) = self.tree.as_mut() {
-            let co = link.child_offset;
-            link.w.clear();
-            link.w.resize(6 * dim, 0.0);
-            for q in 0..6 {
-                let col = &mut link.w[q * dim..(q + 1) * dim];
-                for r in 0..6 {
-                    col[co + r] = link.c[r][q];
-                }
-                self.factor.solve_factored(col);
-            }
-        }
-        self.factored = true;
-        true
-    }
 }
 
 /// Scratch of the mechanics stage, reused from step to step.
@@ -156,33 +121,19 @@ pub struct Mechanics {
     start: Vec<Vector3<f64>>,
     forces: Vec<Vector3<f64>>,
     noise: Vec<f64>,
+    /// The filaments' own right-hand sides: internal, wall and thermal forces (3 per vertex).
+    own: Vec<f64>,
+    /// The full right-hand side, `own` plus the couplings' start-of-step forces.
     rhs: Vec<f64>,
     dx: Vec<f64>,
     mask: Vec<u8>,
     new_mask: Vec<u8>,
     pinned: Vec<bool>,
-    /// Per filament, the active couplings touching it (CSR over `coupling_index`).
-    coupling_start: Vec<u32>,
-    coupling_index: Vec<u32>,
-    fill: Vec<u32>,
-    cross: Vec<u32>,
-    cg: CgWorkspace,
-    /// Elimination order of the forest preconditioner: children before parents.
-    order: Vec<u32>,
-    /// Cross couplings the forest does not hold (they close cycles): left to CG.
-    loose: u32,
+    contact_space: ContactSpace,
     /// dt/γ_v per coordinate (µm/pN): turns a force residual into a displacement.
     mobility: Vec<f64>,
     /// `brownian_tolerance` × the smallest Brownian displacement of the step (µm); 0 = none.
     brownian_bound: f64,
-}
-
-/// The filaments a coupling touches, each once, in vertex order.
-fn distinct_filaments(cp: &Coupling) -> impl Iterator<Item = u32> + '_ {
-    let len = cp.len as usize;
-    (0..len)
-        .filter(move |&a| !cp.filament[..a].contains(&cp.filament[a]))
-        .map(move |a| cp.filament[a])
 }
 
 /// Input of one mechanics step: vertex positions (updated in place), filament layout,
@@ -236,14 +187,7 @@ impl Mechanics {
     /// ‖b − A·Δx‖₂/‖b‖₂ of the last solve with the full operator (a check of the solver).
     pub fn true_relative_residual(&self, couplings: &[Coupling]) -> f64 {
         let mut ax = vec![0.0; self.dx.len()];
-        apply_system(
-            &self.blocks,
-            self.by_filament(),
-            couplings,
-            &self.dx,
-            &mut ax,
-            None,
-        );
+        apply_system(&self.blocks, couplings, &self.dx, &mut ax);
         let r2: f64 = ax
             .iter()
             .zip(&self.rhs)
@@ -257,9 +201,9 @@ impl Mechanics {
         }
     }
 
-    /// Cross-filament couplings left to the conjugate gradient in the last solve.
-    pub fn loose_couplings(&self) -> u32 {
-        self.loose
+    /// Columns (rank-one coupling terms) of the last solve's contact space.
+    pub fn coupling_columns(&self) -> usize {
+        self.contact_space.columns()
     }
 
     /// The vertices clamped in place this step (valid after [`Mechanics::prepare`]).
@@ -356,28 +300,37 @@ impl Mechanics {
         let iterations = c.contact_iterations.max(1);
         // solves that only search the contact set stop early; the one that stands does not
         let mut precise = c.cg.tolerance >= INEXACT_TOLERANCE;
+        self.dx.clear();
+        self.dx.resize(3 * nv, 0.0);
+        self.contact_space.begin_step(couplings.len());
         for solve in 0..iterations {
             out.solves = solve + 1;
             let last = solve + 1 == iterations;
-            self.index_couplings(couplings);
-            if let Some(bad) = self.assemble_and_factor(positions, couplings, c, pool) {
+            if let Some(bad) = self.assemble_and_factor(positions, c, pool) {
                 out.not_positive_definite = Some(bad);
                 return out;
             }
-            // preconditioner solve (exact unless some coupling closes a cycle between
-            // filaments), then CG on the coupled system; a re-solve after a contact change
-            // starts from the last solution, which differs only near the changed contacts
-            if solve == 0 || self.loose == 0 {
-                self.dx.clear();
-                self.dx.extend_from_slice(&self.rhs);
-                self.block_solve_in_place(pool);
-            }
-            if self.loose > 0 {
-                let mut params = c.cg;
-                if !precise && !last {
-                    params.tolerance = INEXACT_TOLERANCE;
-                }
-                let info = self.conjugate_gradient(couplings, params, pool);
+            let space = &mut self.contact_space;
+            space.index(couplings, self.blocks.len(), nv);
+            self.rhs.clone_from(&self.own);
+            space.add_column_forces(couplings, &mut self.rhs);
+            space.filament_products(&self.blocks, couplings, &self.own, pool);
+            // without couplings the blocks are the exact solve; with them, the contact-space
+            // solve starts from the forces of the last solve of the step
+            if space.columns() > 0 {
+                space.assemble();
+                let stop = Stop {
+                    tolerance: if !precise && !last {
+                        INEXACT_TOLERANCE
+                    } else {
+                        c.cg.tolerance
+                    },
+                    rhs_norm: self.rhs.iter().map(|b| b * b).sum::<f64>().sqrt(),
+                    mobility: &self.mobility,
+                    bound: self.brownian_bound,
+                    max_iterations: c.cg.max_iterations,
+                };
+                let info = space.solve(stop);
                 out.cg_iterations += info.iterations;
                 out.cg_residual = info.relative_residual;
                 if !info.converged {
@@ -385,6 +338,7 @@ impl Mechanics {
                     return out;
                 }
             }
+            space.displacements(&self.blocks, &mut self.dx, pool);
             for i in 0..nv {
                 positions[i] = self.start[i]
                     + Vector3::new(self.dx[3 * i], self.dx[3 * i + 1], self.dx[3 * i + 2]);
@@ -433,7 +387,7 @@ impl Mechanics {
             if !changed {
                 // an inexact solve with no change is finished to the tolerance from where it
                 // stopped (contacts unchanged)
-                if precise || last || self.loose == 0 {
+                if precise || last || self.contact_space.columns() == 0 {
                     break;
                 }
                 precise = true;
@@ -476,60 +430,21 @@ impl Mechanics {
         out
     }
 
-    fn by_filament(&self) -> CouplingsByFilament<'_> {
-        CouplingsByFilament {
-            start: &self.coupling_start,
-            index: &self.coupling_index,
-        }
-    }
-
-    /// Indexes the active couplings by filament (CSR) and lists those crossing filaments.
-    fn index_couplings(&mut self, couplings: &[Coupling]) {
-        let nf = self.blocks.len();
-        self.coupling_start.clear();
-        self.coupling_start.resize(nf + 1, 0);
-        self.cross.clear();
-        for cp in couplings.iter().filter(|c| c.active) {
-            for f in distinct_filaments(cp) {
-                self.coupling_start[f as usize + 1] += 1;
-            }
-        }
-        for f in 0..nf {
-            self.coupling_start[f + 1] += self.coupling_start[f];
-        }
-        self.coupling_index.clear();
-        self.coupling_index
-            .resize(self.coupling_start[nf] as usize, 0);
-        self.fill.clear();
-        self.fill.extend_from_slice(&self.coupling_start[..nf]);
-        for (ci, cp) in couplings.iter().enumerate().filter(|(_, c)| c.active) {
-            for f in distinct_filaments(cp) {
-                self.coupling_index[self.fill[f as usize] as usize] = ci as u32;
-                self.fill[f as usize] += 1;
-            }
-            if cp.is_cross() {
-                self.cross.push(ci as u32);
-            }
-        }
-    }
-
+    /// Assembles and factorises every filament's own block and right-hand side (`own`).
     fn assemble_and_factor(
         &mut self,
         positions: &[Vector3<f64>],
-        couplings: &[Coupling],
         c: &StepConstants,
         pool: Option<&rayon::ThreadPool>,
     ) -> Option<u32> {
         let nv = positions.len();
-        self.build_forest(couplings);
-        self.rhs.clear();
-        self.rhs.resize(3 * nv, 0.0);
+        self.own.clear();
+        self.own.resize(3 * nv, 0.0);
         let counts: Vec<usize> = self.blocks.iter().map(|b| 3 * b.n).collect();
-        let rhs = split_lengths(&mut self.rhs, counts.into_iter());
+        let rhs = split_lengths(&mut self.own, counts.into_iter());
         let (start, forces, noise, mask) = (&self.start, &self.forces, &self.noise, &self.mask);
-        let (cstart, cindex) = (&self.coupling_start, &self.coupling_index);
-        let jobs: Vec<_> = self.blocks.iter_mut().zip(rhs).enumerate().collect();
-        let results: Vec<bool> = run_par(pool, jobs, |(fi, (blk, rhs))| {
+        let jobs: Vec<_> = self.blocks.iter_mut().zip(rhs).collect();
+        let results: Vec<bool> = run_par(pool, jobs, |(blk, rhs)| {
             let (f0, n) = (blk.first, blk.n);
             let x = &start[f0..f0 + n];
             let m = &mut blk.matrix;
@@ -549,140 +464,36 @@ impl Mechanics {
                 rhs[3 * i + 1] = f.y + noise[3 * v + 1];
                 rhs[3 * i + 2] = f.z + noise[3 * v + 2];
             }
-            let mine = fi as u32;
-            for &ci in &cindex[cstart[fi] as usize..cstart[fi + 1] as usize] {
-                let cp = &couplings[ci as usize];
-                let len = cp.len as usize;
-                for a in 0..len {
-                    if cp.filament[a] != mine {
-                        continue;
-                    }
-                    let la = cp.vertex[a] as usize - f0;
-                    let fa = cp.force(a);
-                    rhs[3 * la] += fa.x;
-                    rhs[3 * la + 1] += fa.y;
-                    rhs[3 * la + 2] += fa.z;
-                    for b in 0..len {
-                        if cp.filament[b] != mine {
-                            continue;
-                        }
-                        let lb = cp.vertex[b] as usize - f0;
-                        for r in 0..3 {
-                            for q in 0..3 {
-                                let (row, col) = (3 * la + r, 3 * lb + q);
-                                if row >= col {
-                                    let e = cp.entry(a, b, r, q);
-                                    if e != 0.0 {
-                                        m.add(row, col, e);
-                                    }
-                                }
-                            }
-                        }
-                    }
-                }
-            }
             for i in 0..3 * blk.fixed {
                 m.pin(i);
                 rhs[i] = 0.0;
             }
             blk.factor.clone_from(&blk.matrix);
-            blk.factored = false;
-            // a block no child updates can be factorised right away
-            blk.is_parent || blk.factor_own()
+            blk.factor.factorize().is_ok()
         });
-        if let Some(bad) = results.iter().position(|ok| !ok) {
-            return Some(bad as u32);
-        }
-        self.factor_forest()
-    }
-
-    /// dx ← M⁻¹·dx (blocks and branch forest exact).
-    fn block_solve_in_place(&mut self, pool: Option<&rayon::ThreadPool>) {
-        forest_solve(&self.blocks, &self.order, &mut self.dx, pool);
-    }
-
-    fn conjugate_gradient(
-        &mut self,
-        couplings: &[Coupling],
-        params: CgParams,
-        pool: Option<&rayon::ThreadPool>,
-    ) -> cg::CgInfo {
-        let blocks = &self.blocks;
-        let by_filament = CouplingsByFilament {
-            start: &self.coupling_start,
-            index: &self.coupling_index,
-        };
-        let order = &self.order;
-        let (mobility, bound) = (&self.mobility, self.brownian_bound);
-        let apply =
-            |x: &[f64], out: &mut [f64]| apply_system(blocks, by_filament, couplings, x, out, pool);
-        let precondition = |r: &[f64], z: &mut [f64]| {
-            z.copy_from_slice(r);
-            forest_solve(blocks, order, z, pool);
-        };
-        // max_i |r_i|·dt/γ_i ≤ bound (µm); never with bound = 0 (no criterion, or kT = 0)
-        let good_enough = |r: &[f64]| {
-            bound > 0.0
-                && r.iter()
-                    .zip(mobility)
-                    .all(|(ri, m)| (ri * m).abs() <= bound)
-        };
-        cg::solve_until(
-            params,
-            &self.rhs,
-            &mut self.dx,
-            &mut self.cg,
-            apply,
-            precondition,
-            good_enough,
-        )
+        results.iter().position(|ok| !ok).map(|bad| bad as u32)
     }
 }
 
-/// The active couplings touching each filament, in coupling order (CSR: those of filament f
-/// are `index[start[f]..start[f + 1]]`).
-#[derive(Clone, Copy)]
-struct CouplingsByFilament<'a> {
-    start: &'a [u32],
-    index: &'a [u32],
-}
-
-/// out = A·x for the whole system: every filament block plus the cross-filament parts of the
-/// couplings. Each filament gathers what its own coordinates receive (its block, then its
-/// cross couplings in coupling order), so filaments run in parallel and the sums do not
-/// depend on the threads.
-fn apply_system(
-    blocks: &[Block],
-    by_filament: CouplingsByFilament<'_>,
-    couplings: &[Coupling],
-    x: &[f64],
-    out: &mut [f64],
-    pool: Option<&rayon::ThreadPool>,
-) {
-    let parts = split_lengths(out, blocks.iter().map(|b| 3 * b.n));
-    let jobs: Vec<_> = parts.into_iter().zip(blocks.iter()).enumerate().collect();
-    run_par(pool, jobs, |(fi, (y, blk))| {
-        let off = 3 * blk.first;
-        blk.matrix.mul(&x[off..off + 3 * blk.n], y);
-        let mine = fi as u32;
-        let range = by_filament.start[fi] as usize..by_filament.start[fi + 1] as usize;
-        for &ci in &by_filament.index[range] {
-            let cp = &couplings[ci as usize];
-            if !cp.is_cross() {
-                continue;
+/// out = A·x for the whole system: every filament block plus every active coupling (a check of
+/// the solver, serial).
+fn apply_system(blocks: &[Block], couplings: &[Coupling], x: &[f64], out: &mut [f64]) {
+    for blk in blocks {
+        let r = 3 * blk.first..3 * (blk.first + blk.n);
+        blk.matrix.mul(&x[r.clone()], &mut out[r]);
+    }
+    for cp in couplings.iter().filter(|c| c.active) {
+        let len = cp.len as usize;
+        for a in 0..len {
+            let mut acc = Vector3::zeros();
+            for b in 0..len {
+                let vb = 3 * cp.vertex[b] as usize;
+                acc += cp.block_apply(a, b, &Vector3::new(x[vb], x[vb + 1], x[vb + 2]));
             }
-            let len = cp.len as usize;
-            for a in (0..len).filter(|&a| cp.filament[a] == mine) {
-                let mut acc = Vector3::zeros();
-                for b in (0..len).filter(|&b| cp.filament[b] != mine) {
-                    let vb = 3 * cp.vertex[b] as usize;
-                    acc += cp.block_apply(a, b, &Vector3::new(x[vb], x[vb + 1], x[vb + 2]));
-                }
-                let la = 3 * (cp.vertex[a] as usize - blk.first);
-                y[la] += acc.x;
-                y[la + 1] += acc.y;
-                y[la + 2] += acc.z;
-            }
+            let va = 3 * cp.vertex[a] as usize;
+            out[va] += acc.x;
+            out[va + 1] += acc.y;
+            out[va + 2] += acc.z;
         }
-    });
+    }
 }

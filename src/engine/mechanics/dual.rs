@@ -1,0 +1,572 @@
+//! The coupled solve in contact space (the Schur complement of the filament blocks).
+//!
+//! The step's matrix is A = B + G·K·Gᵀ: B holds every filament's own block (drag, bending,
+//! axial penalty, walls; block diagonal, banded, factorised exactly as L·Lᵀ) and each column
+//! g_c of G one rank-one coupling of stiffness k_c (a steric contact, an angular spring, or one
+//! Cartesian component of a branch's zero-length spring), with its start-of-step residual ρ_c.
+//! The step (B + G·K·Gᵀ)·Δx = b − G·K·ρ is solved exactly through the column forces
+//! μ = K·(Gᵀ·Δx + ρ):
+//!
+//!   S·μ = Gᵀ·B⁻¹·b + ρ,  S = K⁻¹ + Gᵀ·B⁻¹·G,  Δx = B⁻¹·(b − G·μ).
+//!
+//! S has one row per column and couples two columns only when they touch a common filament,
+//! so it is small and sparse (tens of entries per row); it is built from W_f = L_f⁻¹·G_f per
+//! filament (S_f = W_fᵀ·W_f) and solved by conjugate gradient with a Jacobi preconditioner.
+//! The residual of the full system after any iterate μ is b − A·Δx = −G·K·r_S (r_S the
+//! residual of S), so the iteration stops on the full system's own criteria.
+
+use super::{run_par, split_lengths, Block};
+use crate::engine::coupling::{Coupling, CouplingKind};
+use crate::solver::cg::{self, CgInfo, CgWorkspace};
+use nalgebra::Vector3;
+
+/// One column of G.
+#[derive(Debug, Clone, Copy)]
+struct Column {
+    coupling: u32,
+    /// Cartesian component of an isotropic coupling; 0 for a rank-one coupling.
+    axis: u8,
+    k: f64,
+    /// Start-of-step residual ρ_c.
+    rho: f64,
+    /// The filaments it touches (the second equals the first when it touches only one) and
+    /// its slot in each filament's column list.
+    filaments: [u32; 2],
+    slots: [u32; 2],
+}
+
+/// The gradient of column `axis` of coupling `cp` on its vertex `a`.
+#[inline]
+fn entry(cp: &Coupling, axis: u8, a: usize) -> Vector3<f64> {
+    match cp.kind {
+        CouplingKind::RankOne => cp.grad[a],
+        CouplingKind::Isotropic => {
+            let mut e = Vector3::zeros();
+            e[axis as usize] = cp.grad[a].x;
+            e
+        }
+    }
+}
+
+/// Per-filament products of the contact-space solve.
+#[derive(Debug, Clone, Default)]
+pub(super) struct FilamentProducts {
+    /// v = L⁻¹·b (3n).
+    v: Vec<f64>,
+    /// W = L⁻¹·G_f, one column of 3n per slot.
+    w: Vec<f64>,
+    /// First row of each W column that can be nonzero.
+    first_row: Vec<usize>,
+    /// S_f = Wᵀ·W, slots × slots, row-major (full).
+    gram: Vec<f64>,
+    /// Wᵀ·v per slot.
+    wv: Vec<f64>,
+}
+
+/// Scratch and result of the contact-space solve, reused from solve to solve.
+#[derive(Debug, Default)]
+pub(super) struct ContactSpace {
+    columns: Vec<Column>,
+    /// Per filament, its columns (CSR over `slot_column`, ascending column order).
+    slot_start: Vec<u32>,
+    slot_column: Vec<u32>,
+    products: Vec<FilamentProducts>,
+    /// S in CSR (full symmetric rows).
+    row_start: Vec<u32>,
+    row_column: Vec<u32>,
+    row_value: Vec<f64>,
+    /// The preconditioner's blocks: the columns of one pair of filaments (`group_start`, CSR
+    /// over columns), each with its dense Cholesky factor (row-major, at `group_offset`).
+    group_start: Vec<u32>,
+    group_offset: Vec<usize>,
+    group_factor: Vec<f64>,
+    rhs: Vec<f64>,
+    /// Column forces μ (pN, or pN·µm for an angle).
+    mu: Vec<f64>,
+    /// μ of every coupling after the last solve, the warm start of the next one in the step.
+    coupling_mu: Vec<[f64; 3]>,
+    /// Vertices some column touches (ascending), and per touched vertex the terms k_c·g_c(v)
+    /// of its columns (CSR over `terms`), to gather the full-system residual.
+    touched: Vec<u32>,
+    term_start: Vec<u32>,
+    terms: Vec<(u32, Vector3<f64>)>,
+    /// Position of a vertex in `touched` while indexing (u32::MAX otherwise).
+    vertex_position: Vec<u32>,
+    cg: CgWorkspace,
+}
+
+/// How the solve of S stops: the full system's residual against these bounds.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Stop<'a> {
+    /// Stop when ‖b − A·Δx‖₂ ≤ `tolerance`·‖b‖₂...
+    pub tolerance: f64,
+    pub rhs_norm: f64,
+    /// ...or when every |r_i|·`mobility`_i ≤ `bound` (µm; 0 = not used).
+    pub mobility: &'a [f64],
+    pub bound: f64,
+    pub max_iterations: u32,
+}
+
+impl ContactSpace {
+    /// Clears the warm starts (call at the start of each step, with the step's couplings).
+    pub(super) fn begin_step(&mut self, couplings: usize) {
+        self.coupling_mu.clear();
+        self.coupling_mu.resize(couplings, [0.0; 3]);
+    }
+
+    /// Number of columns (0: the blocks alone are the exact solve).
+    pub(super) fn columns(&self) -> usize {
+        self.columns.len()
+    }
+
+    /// Lists the columns of the active couplings and indexes them by filament.
+    pub(super) fn index(&mut self, couplings: &[Coupling], filaments: usize, vertices: usize) {
+        self.columns.clear();
+        self.slot_start.clear();
+        self.slot_start.resize(filaments + 1, 0);
+        for (ci, cp) in couplings.iter().enumerate().filter(|(_, c)| c.active) {
+            let first = cp.filament[0];
+            let other = (1..cp.len as usize)
+                .map(|a| cp.filament[a])
+                .find(|&f| f != first)
+                .unwrap_or(first);
+            let (f0, f1) = (first.min(other), first.max(other));
+            let axes = match cp.kind {
+                CouplingKind::RankOne => 1,
+                CouplingKind::Isotropic => 3,
+            };
+            for axis in 0..axes {
+                self.columns.push(Column {
+                    coupling: ci as u32,
+                    axis,
+                    k: cp.k,
+                    rho: cp.residual[axis as usize],
+                    filaments: [f0, f1],
+                    slots: [0, 0],
+                });
+                self.slot_start[f0 as usize + 1] += 1;
+                if f1 != f0 {
+                    self.slot_start[f1 as usize + 1] += 1;
+                }
+            }
+        }
+        for f in 0..filaments {
+            self.slot_start[f + 1] += self.slot_start[f];
+        }
+        // the columns of one pair of filaments are consecutive (a stable sort keeps them in
+        // coupling order): they form one block of the preconditioner
+        self.columns.sort_by_key(|c| c.filaments);
+        self.group_start.clear();
+        for (c, col) in self.columns.iter().enumerate() {
+            if c == 0 || self.columns[c - 1].filaments != col.filaments {
+                self.group_start.push(c as u32);
+            }
+        }
+        self.group_start.push(self.columns.len() as u32);
+        self.slot_column.clear();
+        self.slot_column
+            .resize(self.slot_start[filaments] as usize, 0);
+        let mut fill: Vec<u32> = self.slot_start[..filaments].to_vec();
+        for (c, col) in self.columns.iter_mut().enumerate() {
+            for side in 0..2 {
+                let f = col.filaments[side] as usize;
+                if side == 1 && col.filaments[1] == col.filaments[0] {
+                    col.slots[1] = col.slots[0];
+                    continue;
+                }
+                col.slots[side] = fill[f] - self.slot_start[f];
+                self.slot_column[fill[f] as usize] = c as u32;
+                fill[f] += 1;
+            }
+        }
+        const NONE: u32 = u32::MAX;
+        self.vertex_position.resize(vertices, NONE);
+        self.touched.clear();
+        for col in &self.columns {
+            let cp = &couplings[col.coupling as usize];
+            for &v in &cp.vertex[..cp.len as usize] {
+                if self.vertex_position[v as usize] == NONE {
+                    self.vertex_position[v as usize] = 0;
+                    self.touched.push(v);
+                }
+            }
+        }
+        self.touched.sort_unstable();
+        self.term_start.clear();
+        self.term_start.resize(self.touched.len() + 1, 0);
+        for (i, &v) in self.touched.iter().enumerate() {
+            self.vertex_position[v as usize] = i as u32;
+        }
+        for col in &self.columns {
+            let cp = &couplings[col.coupling as usize];
+            for &v in &cp.vertex[..cp.len as usize] {
+                self.term_start[self.vertex_position[v as usize] as usize + 1] += 1;
+            }
+        }
+        for i in 0..self.touched.len() {
+            self.term_start[i + 1] += self.term_start[i];
+        }
+        self.terms.clear();
+        self.terms.resize(
+            self.term_start[self.touched.len()] as usize,
+            (0, Vector3::zeros()),
+        );
+        let mut fill: Vec<u32> = self.term_start[..self.touched.len()].to_vec();
+        for (c, col) in self.columns.iter().enumerate() {
+            let cp = &couplings[col.coupling as usize];
+            for a in 0..cp.len as usize {
+                let i = self.vertex_position[cp.vertex[a] as usize] as usize;
+                self.terms[fill[i] as usize] = (c as u32, entry(cp, col.axis, a) * col.k);
+                fill[i] += 1;
+            }
+        }
+        for &v in &self.touched {
+            self.vertex_position[v as usize] = NONE;
+        }
+        self.mu.clear();
+        self.mu.extend(
+            self.columns
+                .iter()
+                .map(|c| self.coupling_mu[c.coupling as usize][c.axis as usize]),
+        );
+    }
+
+    /// rhs ← rhs − G·K·ρ: adds the couplings' start-of-step forces to the own forces.
+    pub(super) fn add_column_forces(&self, couplings: &[Coupling], rhs: &mut [f64]) {
+        for col in &self.columns {
+            let cp = &couplings[col.coupling as usize];
+            let coef = -col.k * col.rho;
+            for a in 0..cp.len as usize {
+                let i = 3 * cp.vertex[a] as usize;
+                let e = entry(cp, col.axis, a) * coef;
+                rhs[i] += e.x;
+                rhs[i + 1] += e.y;
+                rhs[i + 2] += e.z;
+            }
+        }
+    }
+
+    /// Per filament (in parallel): v = L⁻¹·b, W = L⁻¹·G_f, S_f = Wᵀ·W and Wᵀ·v, from the
+    /// factorised blocks and the filaments' own right-hand sides `own` (3 per vertex).
+    pub(super) fn filament_products(
+        &mut self,
+        blocks: &[Block],
+        couplings: &[Coupling],
+        own: &[f64],
+        pool: Option<&rayon::ThreadPool>,
+    ) {
+        self.products.resize_with(blocks.len(), Default::default);
+        let (columns, slot_start, slot_column) =
+            (&self.columns, &self.slot_start, &self.slot_column);
+        let jobs: Vec<_> = self.products.iter_mut().zip(blocks).enumerate().collect();
+        run_par(pool, jobs, |(fi, (p, blk))| {
+            let dim = 3 * blk.n;
+            let off = 3 * blk.first;
+            p.v.clear();
+            p.v.extend_from_slice(&own[off..off + dim]);
+            blk.factor.forward(&mut p.v, 0);
+            let slots = &slot_column[slot_start[fi] as usize..slot_start[fi + 1] as usize];
+            let m = slots.len();
+            p.w.clear();
+            p.w.resize(m * dim, 0.0);
+            p.first_row.clear();
+            for (s, &c) in slots.iter().enumerate() {
+                let col = &columns[c as usize];
+                let cp = &couplings[col.coupling as usize];
+                let w = &mut p.w[s * dim..(s + 1) * dim];
+                for a in 0..cp.len as usize {
+                    if cp.filament[a] as usize != fi {
+                        continue;
+                    }
+                    let l = 3 * (cp.vertex[a] as usize - blk.first);
+                    let e = entry(cp, col.axis, a);
+                    w[l] += e.x;
+                    w[l + 1] += e.y;
+                    w[l + 2] += e.z;
+                }
+                // pinned vertices carry zero gradients: the column may vanish here
+                let first = w.iter().position(|&x| x != 0.0).unwrap_or(dim);
+                if first < dim {
+                    blk.factor.forward(w, first);
+                }
+                p.first_row.push(first);
+            }
+            p.gram.clear();
+            p.gram.resize(m * m, 0.0);
+            p.wv.clear();
+            for s in 0..m {
+                let ws = &p.w[s * dim..(s + 1) * dim];
+                let fs = p.first_row[s];
+                p.wv.push(dot_from(ws, &p.v, fs));
+                for t in 0..=s {
+                    let from = fs.max(p.first_row[t]);
+                    let g = dot_from(ws, &p.w[t * dim..(t + 1) * dim], from);
+                    p.gram[s * m + t] = g;
+                    p.gram[t * m + s] = g;
+                }
+            }
+        });
+    }
+
+    /// Assembles S = K⁻¹ + Σ_f S_f (CSR) and the right-hand side Gᵀ·B⁻¹·b + ρ.
+    pub(super) fn assemble(&mut self) {
+        let nc = self.columns.len();
+        self.row_start.clear();
+        self.row_column.clear();
+        self.row_value.clear();
+        self.rhs.clear();
+        self.row_start.push(0);
+        for (c, col) in self.columns.iter().enumerate() {
+            let [fa, fb] = col.filaments.map(|f| f as usize);
+            let [sa, sb] = col.slots.map(|s| s as usize);
+            let list = |f: usize| {
+                &self.slot_column[self.slot_start[f] as usize..self.slot_start[f + 1] as usize]
+            };
+            let (la, pa) = (list(fa), &self.products[fa]);
+            let ma = la.len();
+            let mut rhs = col.rho + pa.wv[sa];
+            let diag = 1.0 / col.k;
+            if fb == fa {
+                for (t, &d) in la.iter().enumerate() {
+                    self.row_column.push(d);
+                    self.row_value.push(pa.gram[sa * ma + t]);
+                }
+            } else {
+                let (lb, pb) = (list(fb), &self.products[fb]);
+                let mb = lb.len();
+                rhs += pb.wv[sb];
+                // merge the two ascending lists, summing columns on both filaments
+                let (mut i, mut j) = (0, 0);
+                while i < ma || j < mb {
+                    let (d, v) = match (la.get(i), lb.get(j)) {
+                        (Some(&x), Some(&y)) if x == y => {
+                            let v = pa.gram[sa * ma + i] + pb.gram[sb * mb + j];
+                            i += 1;
+                            j += 1;
+                            (x, v)
+                        }
+                        (Some(&x), Some(&y)) if x < y => {
+                            i += 1;
+                            (x, pa.gram[sa * ma + i - 1])
+                        }
+                        (Some(&x), None) => {
+                            i += 1;
+                            (x, pa.gram[sa * ma + i - 1])
+                        }
+                        (_, Some(&y)) => {
+                            j += 1;
+                            (y, pb.gram[sb * mb + j - 1])
+                        }
+                        (None, None) => unreachable!(),
+                    };
+                    self.row_column.push(d);
+                    self.row_value.push(v);
+                }
+            }
+            for (d, v) in self.row_column[self.row_start[c] as usize..]
+                .iter()
+                .zip(&mut self.row_value[self.row_start[c] as usize..])
+            {
+                if *d as usize == c {
+                    *v += diag;
+                }
+            }
+            self.rhs.push(rhs);
+            self.row_start.push(self.row_column.len() as u32);
+        }
+        debug_assert_eq!(self.rhs.len(), nc);
+        self.factor_groups();
+    }
+
+    /// Dense Cholesky factor of each group's diagonal block of S. A pivot lost to rounding
+    /// (columns of one pair nearly parallel) is replaced by the diagonal entry, which keeps
+    /// the preconditioner positive definite.
+    fn factor_groups(&mut self) {
+        self.group_offset.clear();
+        self.group_factor.clear();
+        for g in 0..self.group_start.len() - 1 {
+            let (a, b) = (
+                self.group_start[g] as usize,
+                self.group_start[g + 1] as usize,
+            );
+            let m = b - a;
+            let off = self.group_factor.len();
+            self.group_offset.push(off);
+            self.group_factor.resize(off + m * m, 0.0);
+            for c in a..b {
+                let (ra, rb) = (self.row_start[c] as usize, self.row_start[c + 1] as usize);
+                for (&d, &v) in self.row_column[ra..rb].iter().zip(&self.row_value[ra..rb]) {
+                    let d = d as usize;
+                    if d >= a && d <= c {
+                        self.group_factor[off + (c - a) * m + (d - a)] = v;
+                    }
+                }
+            }
+            let l = &mut self.group_factor[off..off + m * m];
+            for i in 0..m {
+                for j in 0..=i {
+                    let mut s = l[i * m + j];
+                    for k in 0..j {
+                        s -= l[i * m + k] * l[j * m + k];
+                    }
+                    if i == j {
+                        let diag = l[i * m + i];
+                        let pivot = if s > 1e-12 * diag { s } else { diag };
+                        l[i * m + i] = pivot.sqrt();
+                    } else {
+                        l[i * m + j] = s / l[j * m + j];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Solves S·μ = rhs from the warm start, stopping on the full system's residual.
+    pub(super) fn solve(&mut self, stop: Stop<'_>) -> CgInfo {
+        let (rs, rc, rv) = (&self.row_start, &self.row_column, &self.row_value);
+        let apply = |p: &[f64], y: &mut [f64]| {
+            for (c, yc) in y.iter_mut().enumerate() {
+                let (a, b) = (rs[c] as usize, rs[c + 1] as usize);
+                *yc = rc[a..b]
+                    .iter()
+                    .zip(&rv[a..b])
+                    .map(|(&d, &v)| v * p[d as usize])
+                    .sum();
+            }
+        };
+        let (groups, offsets, factors) =
+            (&self.group_start, &self.group_offset, &self.group_factor);
+        // symmetric block Gauss–Seidel over the groups: M = (D + L)·D⁻¹·(D + Lᵀ), D the
+        // groups' diagonal blocks (solved by their Cholesky factors), in column order
+        let precondition = |r: &[f64], z: &mut [f64]| {
+            for g in 0..groups.len() - 1 {
+                let (a, b) = (groups[g] as usize, groups[g + 1] as usize);
+                for c in a..b {
+                    let (ra, rb) = (rs[c] as usize, rs[c + 1] as usize);
+                    let mut s = r[c];
+                    for (&d, &v) in rc[ra..rb].iter().zip(&rv[ra..rb]) {
+                        if d as usize >= a {
+                            break;
+                        }
+                        s -= v * z[d as usize];
+                    }
+                    z[c] = s;
+                }
+                dense_solve(&factors[offsets[g]..], &mut z[a..b]);
+            }
+            let mut t = Vec::new();
+            for g in (0..groups.len() - 1).rev() {
+                let (a, b) = (groups[g] as usize, groups[g + 1] as usize);
+                t.clear();
+                for c in a..b {
+                    let (ra, rb) = (rs[c] as usize, rs[c + 1] as usize);
+                    let mut s = 0.0;
+                    for (&d, &v) in rc[ra..rb].iter().zip(&rv[ra..rb]).rev() {
+                        if (d as usize) < b {
+                            break;
+                        }
+                        s += v * z[d as usize];
+                    }
+                    t.push(s);
+                }
+                dense_solve(&factors[offsets[g]..], &mut t);
+                for (zc, tc) in z[a..b].iter_mut().zip(&t) {
+                    *zc -= tc;
+                }
+            }
+        };
+        let (touched, term_start, terms) = (&self.touched, &self.term_start, &self.terms);
+        // the full system's residual −G·K·r, gathered per touched vertex
+        let measure = |r: &[f64]| {
+            let mut sum = 0.0;
+            let mut small = stop.bound > 0.0;
+            for (i, &v) in touched.iter().enumerate() {
+                let range = term_start[i] as usize..term_start[i + 1] as usize;
+                let e: Vector3<f64> = terms[range]
+                    .iter()
+                    .fold(Vector3::zeros(), |e, (c, kg)| e - kg * r[*c as usize]);
+                sum += e.norm_squared();
+                if small {
+                    let m = stop.mobility[3 * v as usize];
+                    small = e.iter().all(|x| (x * m).abs() <= stop.bound);
+                }
+            }
+            let rel = if stop.rhs_norm > 0.0 {
+                sum.sqrt() / stop.rhs_norm
+            } else {
+                0.0
+            };
+            (rel, rel <= stop.tolerance || small)
+        };
+        let info = cg::solve_measured(
+            stop.max_iterations,
+            &self.rhs,
+            &mut self.mu,
+            &mut self.cg,
+            apply,
+            precondition,
+            measure,
+        );
+        for (col, &mu) in self.columns.iter().zip(&self.mu) {
+            self.coupling_mu[col.coupling as usize][col.axis as usize] = mu;
+        }
+        info
+    }
+
+    /// Δx = B⁻¹·(b − G·μ) = L⁻ᵀ·(v − W·μ), per filament (in parallel), into `dx`.
+    pub(super) fn displacements(
+        &self,
+        blocks: &[Block],
+        dx: &mut [f64],
+        pool: Option<&rayon::ThreadPool>,
+    ) {
+        let parts = split_lengths(dx, blocks.iter().map(|b| 3 * b.n));
+        let jobs: Vec<_> = parts
+            .into_iter()
+            .zip(blocks.iter().zip(&self.products))
+            .enumerate()
+            .collect();
+        let (slot_start, slot_column, mu) = (&self.slot_start, &self.slot_column, &self.mu);
+        run_par(pool, jobs, |(fi, (x, (blk, p)))| {
+            let dim = 3 * blk.n;
+            x.copy_from_slice(&p.v);
+            let slots = &slot_column[slot_start[fi] as usize..slot_start[fi + 1] as usize];
+            for (s, &c) in slots.iter().enumerate() {
+                let m = mu[c as usize];
+                let from = p.first_row[s];
+                for (xi, wi) in x[from..]
+                    .iter_mut()
+                    .zip(&p.w[s * dim + from..(s + 1) * dim])
+                {
+                    *xi -= m * wi;
+                }
+            }
+            blk.factor.backward(x);
+        });
+    }
+}
+
+/// x ← (L·Lᵀ)⁻¹·x for a dense row-major Cholesky factor L of size x.len() (at the start of `l`).
+fn dense_solve(l: &[f64], x: &mut [f64]) {
+    let m = x.len();
+    for i in 0..m {
+        let mut s = x[i];
+        for k in 0..i {
+            s -= l[i * m + k] * x[k];
+        }
+        x[i] = s / l[i * m + i];
+    }
+    for i in (0..m).rev() {
+        let mut s = x[i];
+        for k in i + 1..m {
+            s -= l[k * m + i] * x[k];
+        }
+        x[i] = s / l[i * m + i];
+    }
+}
+
+/// ∑ from index `from` on.
+#[inline]
+fn dot_from(a: &[f64], b: &[f64], from: usize) -> f64 {
+    a[from..].iter().zip(&b[from..]).map(|(x, y)| x * y).sum()
+}
