@@ -71,7 +71,7 @@ pub(super) struct ContactSpace {
     slot_start: Vec<u32>,
     slot_column: Vec<u32>,
     products: Vec<FilamentProducts>,
-    /// S in CSR (full symmetric rows).
+    /// The lower triangle of S in CSR (row c: columns d ≤ c, ascending).
     row_start: Vec<u32>,
     row_column: Vec<u32>,
     row_value: Vec<f64>,
@@ -308,7 +308,8 @@ impl ContactSpace {
         });
     }
 
-    /// Assembles S = K⁻¹ + Σ_f S_f (CSR) and the right-hand side Gᵀ·B⁻¹·b + ρ.
+    /// Assembles S = K⁻¹ + Σ_f S_f (its lower triangle, CSR: row c holds the columns d ≤ c in
+    /// ascending order, the diagonal last) and the right-hand side Gᵀ·B⁻¹·b + ρ.
     pub(super) fn assemble(&mut self) {
         let nc = self.columns.len();
         self.row_start.clear();
@@ -327,7 +328,7 @@ impl ContactSpace {
             let mut rhs = col.rho + pa.wv[sa];
             let diag = 1.0 / col.k;
             if fb == fa {
-                for (t, &d) in la.iter().enumerate() {
+                for (t, &d) in la.iter().enumerate().take_while(|(_, &d)| d as usize <= c) {
                     self.row_column.push(d);
                     self.row_value.push(pa.gram[sa * ma + t]);
                 }
@@ -337,7 +338,7 @@ impl ContactSpace {
                 rhs += pb.wv[sb];
                 // merge the two ascending lists, summing columns on both filaments
                 let (mut i, mut j) = (0, 0);
-                while i < ma || j < mb {
+                loop {
                     let (d, v) = match (la.get(i), lb.get(j)) {
                         (Some(&x), Some(&y)) if x == y => {
                             let v = pa.gram[sa * ma + i] + pb.gram[sb * mb + j];
@@ -357,8 +358,11 @@ impl ContactSpace {
                             j += 1;
                             (y, pb.gram[sb * mb + j - 1])
                         }
-                        (None, None) => unreachable!(),
+                        (None, None) => break,
                     };
+                    if d as usize > c {
+                        break;
+                    }
                     self.row_column.push(d);
                     self.row_value.push(v);
                 }
@@ -425,19 +429,25 @@ impl ContactSpace {
     pub(super) fn solve(&mut self, stop: Stop<'_>) -> CgInfo {
         let (rs, rc, rv) = (&self.row_start, &self.row_column, &self.row_value);
         let apply = |p: &[f64], y: &mut [f64]| {
-            for (c, yc) in y.iter_mut().enumerate() {
+            y.fill(0.0);
+            for c in 0..p.len() {
                 let (a, b) = (rs[c] as usize, rs[c + 1] as usize);
-                *yc = rc[a..b]
-                    .iter()
-                    .zip(&rv[a..b])
-                    .map(|(&d, &v)| v * p[d as usize])
-                    .sum();
+                // the last entry is the diagonal
+                let (cols, vals) = (&rc[a..b - 1], &rv[a..b - 1]);
+                let pc = p[c];
+                let mut acc = rv[b - 1] * pc;
+                for (&d, &v) in cols.iter().zip(vals) {
+                    acc += v * p[d as usize];
+                    y[d as usize] += v * pc;
+                }
+                y[c] += acc;
             }
         };
         let (groups, offsets, factors) =
             (&self.group_start, &self.group_offset, &self.group_factor);
         // symmetric block Gauss–Seidel over the groups: M = (D + L)·D⁻¹·(D + Lᵀ), D the
         // groups' diagonal blocks (solved by their Cholesky factors), in column order
+        let (mut t, mut later) = (Vec::new(), Vec::new());
         let precondition = |r: &[f64], z: &mut [f64]| {
             for g in 0..groups.len() - 1 {
                 let (a, b) = (groups[g] as usize, groups[g + 1] as usize);
@@ -454,24 +464,27 @@ impl ContactSpace {
                 }
                 dense_solve(&factors[offsets[g]..], &mut z[a..b]);
             }
-            let mut t = Vec::new();
+            // backward, (D + Lᵀ)·z = D·y: once a group's z is final, its rows' entries below
+            // the group carry it to the earlier groups' sums
+            later.clear();
+            later.resize(r.len(), 0.0);
             for g in (0..groups.len() - 1).rev() {
                 let (a, b) = (groups[g] as usize, groups[g + 1] as usize);
                 t.clear();
-                for c in a..b {
-                    let (ra, rb) = (rs[c] as usize, rs[c + 1] as usize);
-                    let mut s = 0.0;
-                    for (&d, &v) in rc[ra..rb].iter().zip(&rv[ra..rb]).rev() {
-                        if (d as usize) < b {
-                            break;
-                        }
-                        s += v * z[d as usize];
-                    }
-                    t.push(s);
-                }
+                t.extend_from_slice(&later[a..b]);
                 dense_solve(&factors[offsets[g]..], &mut t);
                 for (zc, tc) in z[a..b].iter_mut().zip(&t) {
                     *zc -= tc;
+                }
+                for c in a..b {
+                    let (ra, rb) = (rs[c] as usize, rs[c + 1] as usize);
+                    let zc = z[c];
+                    for (&d, &v) in rc[ra..rb].iter().zip(&rv[ra..rb]) {
+                        if d as usize >= a {
+                            break;
+                        }
+                        later[d as usize] += v * zc;
+                    }
                 }
             }
         };
