@@ -218,6 +218,8 @@ impl ContactSearch {
             }));
         }
         let reach = c.contact + c.margin;
+        // two segments within `reach` have midpoints within `cell` (each end is at most half
+        // a segment from its midpoint): the grid visits only those pairs
         let cell = longest + reach;
         self.grid.build(&self.midpoints, cell);
         let pos = &world.positions;

@@ -156,7 +156,12 @@ impl Simulation {
         let steric = scene.steric.as_ref().map(|st| StericConstants {
             stiffness: st.stiffness,
             contact: 2.0 * scene.filament.radius,
-            margin: steric_margin(&scene),
+            // contacts that form within a step join only through re-solves
+            margin: if scene.solver.contact_iterations > 1 {
+                steric_margin(&scene)
+            } else {
+                0.0
+            },
         });
         let branches = scene.nucleators.as_ref().map(|n| BranchConstants {
             link_stiffness: n.link_stiffness,

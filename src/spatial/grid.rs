@@ -13,6 +13,10 @@ pub struct SegmentGrid {
     cell_of: Vec<u32>,
     starts: Vec<u32>,
     sorted: Vec<u32>,
+    /// The midpoints in `sorted` order (the pair loops read them sequentially).
+    sorted_points: Vec<Vector3<f64>>,
+    /// Pairs farther apart than this (the requested cell size, µm) are not visited.
+    reach: f64,
 }
 
 /// Most cells per binned item before the cell size is enlarged (bounds memory for sparse
@@ -26,6 +30,8 @@ impl SegmentGrid {
         self.cell_of.clear();
         self.sorted.clear();
         self.starts.clear();
+        self.sorted_points.clear();
+        self.reach = cell;
         if n == 0 {
             self.dims = [0; 3];
             return;
@@ -63,6 +69,8 @@ impl SegmentGrid {
             self.sorted[fill[c as usize] as usize] = i as u32;
             fill[c as usize] += 1;
         }
+        self.sorted_points
+            .extend(self.sorted.iter().map(|&i| midpoints[i as usize]));
     }
 
     fn coords(&self, p: &Vector3<f64>) -> [usize; 3] {
@@ -77,25 +85,30 @@ impl SegmentGrid {
         (z * self.dims[1] + y) * self.dims[0] + x
     }
 
-    /// Calls `visit(i, j)` (i < j) once for every pair of binned items in the same or adjacent
-    /// cells; every pair closer than the cell size is visited.
+    /// Calls `visit(i, j)` (i < j) once for every pair of binned items closer than the cell
+    /// size given to [`SegmentGrid::build`], and for no other pair.
     pub fn for_each_pair(&self, mut visit: impl FnMut(u32, u32)) {
         let [nx, ny, nz] = self.dims;
         if nx == 0 {
             return;
         }
+        let reach2 = self.reach * self.reach;
+        let (ids, pts) = (&self.sorted, &self.sorted_points);
+        let range = |c: usize| self.starts[c] as usize..self.starts[c + 1] as usize;
         for z in 0..nz {
             for y in 0..ny {
                 for x in 0..nx {
                     let c = (z * ny + y) * nx + x;
-                    let a = &self.sorted[self.starts[c] as usize..self.starts[c + 1] as usize];
+                    let a = range(c);
                     if a.is_empty() {
                         continue;
                     }
                     // same cell
-                    for (k, &i) in a.iter().enumerate() {
-                        for &j in &a[k + 1..] {
-                            visit(i.min(j), i.max(j));
+                    for k in a.clone() {
+                        for l in k + 1..a.end {
+                            if (pts[k] - pts[l]).norm_squared() <= reach2 {
+                                visit(ids[k].min(ids[l]), ids[k].max(ids[l]));
+                            }
                         }
                     }
                     // the 13 forward neighbours
@@ -108,11 +121,13 @@ impl SegmentGrid {
                         if xx >= nx || yy >= ny || zz >= nz {
                             continue;
                         }
-                        let d = (zz * ny + yy) * nx + xx;
-                        let b = &self.sorted[self.starts[d] as usize..self.starts[d + 1] as usize];
-                        for &i in a {
-                            for &j in b {
-                                visit(i.min(j), i.max(j));
+                        let b = range((zz * ny + yy) * nx + xx);
+                        for k in a.clone() {
+                            let p = pts[k];
+                            for l in b.clone() {
+                                if (p - pts[l]).norm_squared() <= reach2 {
+                                    visit(ids[k].min(ids[l]), ids[k].max(ids[l]));
+                                }
                             }
                         }
                     }
