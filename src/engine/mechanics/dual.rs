@@ -560,8 +560,14 @@ impl ContactSpace {
 }
 
 /// x ← (L·Lᵀ)⁻¹·x for a dense row-major Cholesky factor L of size x.len() (at the start of `l`).
+#[inline]
 fn dense_solve(l: &[f64], x: &mut [f64]) {
     let m = x.len();
+    if m == 1 {
+        // most groups are a single contact
+        x[0] /= l[0] * l[0];
+        return;
+    }
     for i in 0..m {
         let mut s = x[i];
         for k in 0..i {
