@@ -78,9 +78,10 @@ fn steric(c: &mut Criterion) {
         // counts
         let mut search = ContactSearch::default();
         let mut out: Vec<Coupling> = Vec::new();
-        search.steric_couplings(&world, &constants, &pinned, &mut out);
-        let candidates = out.len();
-        let active = out.iter().filter(|c| c.active).count();
+        let mut far = Vec::new();
+        search.steric_couplings(&world, &constants, &pinned, &mut out, &mut far);
+        let candidates = out.len() + far.len();
+        let active = out.len();
         let mut grid = SegmentGrid::default();
         grid.build(&mid, cell);
         let mut grid_pairs = 0u64;
@@ -115,8 +116,9 @@ fn steric(c: &mut Criterion) {
         group.bench_function(BenchmarkId::new("contacts", n), |b| {
             b.iter(|| {
                 out.clear();
-                search.steric_couplings(black_box(&world), &constants, &pinned, &mut out);
-                black_box(out.len())
+                far.clear();
+                search.steric_couplings(black_box(&world), &constants, &pinned, &mut out, &mut far);
+                black_box(out.len() + far.len())
             })
         });
         group.bench_function(BenchmarkId::new("grid", n), |b| {
@@ -141,8 +143,9 @@ fn steric(c: &mut Criterion) {
         };
         let search_s = time_median(&mut || {
             out.clear();
-            search.steric_couplings(&world, &constants, &pinned, &mut out);
-            black_box(out.len());
+            far.clear();
+            search.steric_couplings(&world, &constants, &pinned, &mut out, &mut far);
+            black_box(out.len() + far.len());
         });
         let grid_s = time_median(&mut || {
             grid.build(&mid, cell);

@@ -134,6 +134,49 @@ impl Coupling {
     }
 }
 
+/// A pair of segments of different filaments within the search reach of each other but not
+/// touching at the start of the step: it joins the step's solve as a steric contact if it comes
+/// within 2r (engine::mechanics). Kept compact: most never join.
+#[derive(Debug, Clone, Copy)]
+pub struct Candidate {
+    /// First vertex of each segment (segment = vertex, vertex + 1).
+    pub vertex: [u32; 2],
+    /// Filament index of each segment.
+    pub filament: [u32; 2],
+    /// Closest distance at the start of the step (µm), ≥ 2r.
+    pub distance: f64,
+}
+
+impl Candidate {
+    /// The steric contact of this pair (stiffness `k`, contact distance `contact`), active,
+    /// with its linearisation still to be made ([`Coupling::relinearize_steric`]).
+    pub fn contact(&self, k: f64, contact: f64) -> Coupling {
+        let [a, b] = self.vertex;
+        let [fa, fb] = self.filament;
+        Coupling {
+            kind: CouplingKind::RankOne,
+            k,
+            len: 4,
+            vertex: [a, a + 1, b, b + 1],
+            filament: [fa, fa, fb, fb],
+            grad: [Vector3::zeros(); 4],
+            residual: Vector3::zeros(),
+            unilateral: true,
+            active: true,
+            contact,
+            relinearized: 0,
+        }
+    }
+
+    /// True closest distance of the two segments at positions `pos` (µm).
+    pub fn true_distance(&self, pos: &[Vector3<f64>]) -> f64 {
+        let [a, b] = self.vertex.map(|v| v as usize);
+        steric::closest_points(&pos[a], &pos[a + 1], &pos[b], &pos[b + 1])
+            .2
+            .sqrt()
+    }
+}
+
 /// Steric settings of a step.
 #[derive(Debug, Clone, Copy)]
 pub struct StericConstants {
@@ -177,15 +220,17 @@ pub fn junction_segment(mother_len: f64, vertices: u32, s: f64) -> (u32, f64) {
 }
 
 impl ContactSearch {
-    /// Appends to `out` the candidate steric contacts among the segments of `world` (pairs of
-    /// different filaments closer than 2r + margin; a daughter's first segment and the mother
-    /// segments next to its junction are excluded). `pinned(v)` tells clamped vertices.
+    /// Appends to `out` the steric contacts among the segments of `world` (pairs of different
+    /// filaments closer than 2r; a daughter's first segment and the mother segments next to its
+    /// junction are excluded), and to `candidates` the pairs between 2r and 2r + margin.
+    /// `pinned(v)` tells clamped vertices.
     pub fn steric_couplings(
         &mut self,
         world: &World,
         c: &StericConstants,
         pinned: &[bool],
         out: &mut Vec<Coupling>,
+        candidates: &mut Vec<Candidate>,
     ) {
         self.midpoints.clear();
         self.segment_vertex.clear();
@@ -254,6 +299,14 @@ impl ContactSearch {
                 return;
             }
             let d = d2.sqrt();
+            if d >= c.contact {
+                candidates.push(Candidate {
+                    vertex: [a0 as u32, b0 as u32],
+                    filament: [sf[i], sf[j]],
+                    distance: d,
+                });
+                return;
+            }
             let n = if d > 0.0 {
                 ((p0 + (p1 - p0) * s) - (q0 + (q1 - q0) * t)) / d
             } else {
@@ -277,7 +330,7 @@ impl ContactSearch {
                 grad,
                 residual: Vector3::new(d - c.contact, 0.0, 0.0),
                 unilateral: true,
-                active: d < c.contact,
+                active: true,
                 contact: c.contact,
                 relinearized: 0,
             });

@@ -1,12 +1,12 @@
 //! [`Simulation`]: owns the world (the state) and the scratch of the stepper, and advances it.
 
 use super::coupling::{
-    branch_couplings, BranchConstants, ContactSearch, Coupling, StericConstants,
+    branch_couplings, BranchConstants, Candidate, ContactSearch, Coupling, StericConstants,
 };
 use super::growth::{averaged_load, load_memory, next_vertex_count, resample, MIN_LENGTH};
 use super::lid::LidControl;
 use super::mechanics::{
-    FilamentInput, Mechanics, MechanicsOutcome, StepConstants, LENGTH_TOLERANCE,
+    Candidates, FilamentInput, Mechanics, MechanicsOutcome, StepConstants, LENGTH_TOLERANCE,
 };
 use super::nucleation::{self, BottomSegments};
 use crate::error::NumericsError;
@@ -113,6 +113,7 @@ pub struct Simulation {
     mechanics: Mechanics,
     contacts: ContactSearch,
     couplings: Vec<Coupling>,
+    candidates: Vec<Candidate>,
     bottom: BottomSegments,
     tip_contact: Vec<Vector3<f64>>,
     spare: Vec<Vector3<f64>>,
@@ -199,6 +200,7 @@ impl Simulation {
             mechanics: Mechanics::default(),
             contacts: ContactSearch::default(),
             couplings: Vec::new(),
+            candidates: Vec::new(),
             bottom: BottomSegments::default(),
             tip_contact: Vec::new(),
             spare: Vec::new(),
@@ -303,6 +305,7 @@ impl Simulation {
         self.mechanics
             .prepare(&self.world.positions, inputs, &c, pool);
         self.couplings.clear();
+        self.candidates.clear();
         if let Some(st) = &self.steric {
             self.counters.grid_builds += 1;
             self.contacts.steric_couplings(
@@ -310,14 +313,24 @@ impl Simulation {
                 st,
                 self.mechanics.pinned(),
                 &mut self.couplings,
+                &mut self.candidates,
             );
         }
         if let Some(b) = &self.branches {
             branch_couplings(&self.world, b, &mut self.couplings);
         }
-        let out = self
-            .mechanics
-            .solve(&mut self.world.positions, &mut self.couplings, &c, pool);
+        let candidates = Candidates {
+            list: &self.candidates,
+            stiffness: self.steric.map_or(0.0, |s| s.stiffness),
+            contact: self.steric.map_or(0.0, |s| s.contact),
+        };
+        let out = self.mechanics.solve(
+            &mut self.world.positions,
+            &mut self.couplings,
+            candidates,
+            &c,
+            pool,
+        );
         // contact forces at the end of the step, for the growth law
         self.tip_contact.clear();
         self.tip_contact

@@ -121,6 +121,8 @@ impl ContactSpace {
 
     /// Lists the columns of the active couplings and indexes them by filament.
     pub(super) fn index(&mut self, couplings: &[Coupling], filaments: usize, vertices: usize) {
+        // couplings that joined since the start of the step have no force yet
+        self.coupling_mu.resize(couplings.len(), [0.0; 3]);
         self.columns.clear();
         self.slot_start.clear();
         self.slot_start.resize(filaments + 1, 0);
@@ -246,19 +248,27 @@ impl ContactSpace {
         }
     }
 
-    /// Per filament (in parallel): v = L⁻¹·b, W = L⁻¹·G_f, S_f = Wᵀ·W and Wᵀ·v, from the
-    /// factorised blocks and the filaments' own right-hand sides `own` (3 per vertex).
+    /// Per filament marked `dirty` (in parallel): v = L⁻¹·b, W = L⁻¹·G_f, S_f = Wᵀ·W and Wᵀ·v,
+    /// from the factorised blocks and the filaments' own right-hand sides `own` (3 per vertex);
+    /// the others keep those of the last solve.
     pub(super) fn filament_products(
         &mut self,
         blocks: &[Block],
         couplings: &[Coupling],
         own: &[f64],
+        dirty: &[bool],
         pool: Option<&rayon::ThreadPool>,
     ) {
         self.products.resize_with(blocks.len(), Default::default);
         let (columns, slot_start, slot_column) =
             (&self.columns, &self.slot_start, &self.slot_column);
-        let jobs: Vec<_> = self.products.iter_mut().zip(blocks).enumerate().collect();
+        let jobs: Vec<_> = self
+            .products
+            .iter_mut()
+            .zip(blocks)
+            .enumerate()
+            .filter(|(fi, _)| dirty[*fi])
+            .collect();
         run_par(pool, jobs, |(fi, (p, blk))| {
             let dim = 3 * blk.n;
             let off = 3 * blk.first;

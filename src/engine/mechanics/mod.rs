@@ -16,7 +16,7 @@
 
 mod dual;
 
-use super::coupling::Coupling;
+use super::coupling::{Candidate, Coupling};
 use crate::physics::confinement::Walls;
 use crate::physics::constraints::{restore_lengths, ConstraintWorkspace};
 use crate::physics::{axial, bending, drag};
@@ -42,12 +42,6 @@ pub const INEXACT_TOLERANCE: f64 = 1e-3;
 
 /// Most re-linearisations of one active contact in one step.
 pub const MAX_RELINEARIZATIONS: u8 = 3;
-
-/// Whether a candidate contact's predicted distance is close enough to 2r that the true
-/// distance may be below it (worth computing).
-fn near(predicted: f64, contact: f64) -> bool {
-    predicted < contact * 1.5
-}
 
 /// Segment lengths are restored to this relative accuracy after each solve.
 pub const LENGTH_TOLERANCE: f64 = 1e-12;
@@ -130,10 +124,32 @@ pub struct Mechanics {
     new_mask: Vec<u8>,
     pinned: Vec<bool>,
     contact_space: ContactSpace,
+    /// Per candidate of the step, whether it has joined the solve.
+    joined: Vec<bool>,
+    /// |Δx| of every vertex after the last solve (µm).
+    moved: Vec<f64>,
+    /// Per filament, for the next solve of the step: its block must be assembled again (a
+    /// wall touches it), and its contact-space products recomputed (that, or one of its
+    /// couplings joined or was re-linearised). The others are unchanged, bit for bit.
+    refactor: Vec<bool>,
+    dirty: Vec<bool>,
+    /// Filaments of the couplings re-linearised in the last solve.
+    relinearized: Vec<u32>,
     /// dt/γ_v per coordinate (µm/pN): turns a force residual into a displacement.
     mobility: Vec<f64>,
     /// `brownian_tolerance` × the smallest Brownian displacement of the step (µm); 0 = none.
     brownian_bound: f64,
+}
+
+/// The steric candidates of a step: segment pairs within the search reach, not touching at
+/// its start, that join the solve if they come within `contact` (2r).
+#[derive(Debug, Clone, Copy)]
+pub struct Candidates<'a> {
+    pub list: &'a [Candidate],
+    /// K_steric (pN/µm).
+    pub stiffness: f64,
+    /// 2r (µm).
+    pub contact: f64,
 }
 
 /// Input of one mechanics step: vertex positions (updated in place), filament layout,
@@ -279,11 +295,14 @@ impl Mechanics {
     pub fn solve(
         &mut self,
         positions: &mut [Vector3<f64>],
-        couplings: &mut [Coupling],
+        couplings: &mut Vec<Coupling>,
+        candidates: Candidates<'_>,
         c: &StepConstants,
         pool: Option<&rayon::ThreadPool>,
     ) -> MechanicsOutcome {
         let nv = positions.len();
+        self.joined.clear();
+        self.joined.resize(candidates.list.len(), false);
         let mut out = MechanicsOutcome::default();
         for cp in couplings.iter_mut() {
             for a in 0..cp.len as usize {
@@ -302,6 +321,12 @@ impl Mechanics {
         let mut precise = c.cg.tolerance >= INEXACT_TOLERANCE;
         self.dx.clear();
         self.dx.resize(3 * nv, 0.0);
+        let nf = self.blocks.len();
+        self.own.clear();
+        for flags in [&mut self.refactor, &mut self.dirty] {
+            flags.clear();
+            flags.resize(nf, true);
+        }
         self.contact_space.begin_step(couplings.len());
         for solve in 0..iterations {
             out.solves = solve + 1;
@@ -314,7 +339,7 @@ impl Mechanics {
             space.index(couplings, self.blocks.len(), nv);
             self.rhs.clone_from(&self.own);
             space.add_column_forces(couplings, &mut self.rhs);
-            space.filament_products(&self.blocks, couplings, &self.own, pool);
+            space.filament_products(&self.blocks, couplings, &self.own, &self.dirty, pool);
             // without couplings the blocks are the exact solve; with them, the contact-space
             // solve starts from the forces of the last solve of the step
             if space.columns() > 0 {
@@ -339,15 +364,20 @@ impl Mechanics {
                 }
             }
             space.displacements(&self.blocks, &mut self.dx, pool);
+            self.moved.clear();
             for i in 0..nv {
-                positions[i] = self.start[i]
-                    + Vector3::new(self.dx[3 * i], self.dx[3 * i + 1], self.dx[3 * i + 2]);
+                let d = Vector3::new(self.dx[3 * i], self.dx[3 * i + 1], self.dx[3 * i + 2]);
+                positions[i] = self.start[i] + d;
+                self.moved.push(d.norm());
             }
             // contact consistency: a wall or steric contact penetrated at the end of the step
             // joins the solve; steric contacts are re-linearised about the end of the step
             // (semi-smooth Newton) while their linear model misses the true distance by more
             // than CONTACT_TOLERANCE; contacts join but never leave within a step
             let mut changed = false;
+            // couplings from here on are new or re-linearised in this solve
+            self.relinearized.clear();
+            let changed_from = couplings.len();
             if let Some(w) = &c.walls {
                 self.new_mask.clear();
                 self.new_mask.extend(positions.iter().map(|p| w.mask(p)));
@@ -363,27 +393,46 @@ impl Mechanics {
             }
             for cp in couplings.iter_mut().filter(|cp| cp.unilateral) {
                 // a steric contact whose linear model misses the true end-of-step distance by
-                // more than CONTACT_TOLERANCE·2r (or that may have started touching) is
-                // re-linearised about the end of the step and the step solved again
-                let predicted = cp.residual_after(&self.dx) + cp.contact;
-                if !cp.active && !near(predicted, cp.contact) {
+                // more than CONTACT_TOLERANCE·2r is re-linearised about the end of the step
+                // and the step solved again; one whose linearisation keeps moving (a closest
+                // point hopping between segment ends) is frozen after MAX_RELINEARIZATIONS
+                if cp.relinearized >= MAX_RELINEARIZATIONS {
                     continue;
                 }
+                let predicted = cp.residual_after(&self.dx) + cp.contact;
                 let d = cp.true_distance(positions);
-                let off = (d - predicted).abs() > CONTACT_TOLERANCE * cp.contact;
-                let joins = !cp.active && d < cp.contact;
-                // a contact whose linearisation keeps moving (a closest point hopping between
-                // segment ends) is frozen after MAX_RELINEARIZATIONS in a step
-                let refine = cp.active && off && cp.relinearized < MAX_RELINEARIZATIONS;
-                if joins || refine {
+                if (d - predicted).abs() > CONTACT_TOLERANCE * cp.contact {
                     changed = true;
                     // the last solve stands: its contacts must stay those it was solved with
                     if !last {
                         cp.relinearize_steric(positions, &self.dx, &self.pinned);
-                        cp.active = true;
+                        self.relinearized.push(cp.filament[0]);
+                        self.relinearized.push(cp.filament[2]);
                     }
                 }
             }
+            // a candidate that started touching joins, linearised about the end of the step;
+            // no point of a segment moved further than its farther end, so two segments are
+            // still at least distance − (that of one) − (that of the other) apart, and most
+            // candidates need no distance computed
+            let moved = &self.moved;
+            let reach = |v: u32| moved[v as usize].max(moved[v as usize + 1]);
+            for (cand, joined) in candidates.list.iter().zip(&mut self.joined) {
+                let [a, b] = cand.vertex;
+                if *joined || cand.distance - reach(a) - reach(b) >= candidates.contact {
+                    continue;
+                }
+                if cand.true_distance(positions) < candidates.contact {
+                    changed = true;
+                    if !last {
+                        *joined = true;
+                        let mut cp = cand.contact(candidates.stiffness, candidates.contact);
+                        cp.relinearize_steric(positions, &self.dx, &self.pinned);
+                        couplings.push(cp);
+                    }
+                }
+            }
+            self.mark_changes(couplings, changed_from);
             if !changed {
                 // an inexact solve with no change is finished to the tolerance from where it
                 // stopped (contacts unchanged)
@@ -430,7 +479,33 @@ impl Mechanics {
         out
     }
 
-    /// Assembles and factorises every filament's own block and right-hand side (`own`).
+    /// Flags, for the next solve, the filaments whose block (a wall contact, whose
+    /// linearisation follows the candidate positions) or contact-space products (a coupling
+    /// that joined, at `couplings[joined_from..]`, or was re-linearised) change.
+    fn mark_changes(&mut self, couplings: &[Coupling], joined_from: usize) {
+        for (blk, (refactor, dirty)) in self
+            .blocks
+            .iter()
+            .zip(self.refactor.iter_mut().zip(self.dirty.iter_mut()))
+        {
+            *refactor = self.mask[blk.first..blk.first + blk.n]
+                .iter()
+                .any(|&m| m != 0);
+            *dirty = *refactor;
+        }
+        for cp in &couplings[joined_from..] {
+            for &f in &cp.filament[..cp.len as usize] {
+                self.dirty[f as usize] = true;
+            }
+        }
+        for &f in &self.relinearized {
+            self.dirty[f as usize] = true;
+        }
+    }
+
+    /// Assembles and factorises the own block and right-hand side (`own`) of every filament
+    /// marked in `refactor` (the others keep theirs). Returns a filament whose block is not
+    /// positive definite.
     fn assemble_and_factor(
         &mut self,
         positions: &[Vector3<f64>],
@@ -438,13 +513,20 @@ impl Mechanics {
         pool: Option<&rayon::ThreadPool>,
     ) -> Option<u32> {
         let nv = positions.len();
-        self.own.clear();
         self.own.resize(3 * nv, 0.0);
         let counts: Vec<usize> = self.blocks.iter().map(|b| 3 * b.n).collect();
         let rhs = split_lengths(&mut self.own, counts.into_iter());
         let (start, forces, noise, mask) = (&self.start, &self.forces, &self.noise, &self.mask);
-        let jobs: Vec<_> = self.blocks.iter_mut().zip(rhs).collect();
-        let results: Vec<bool> = run_par(pool, jobs, |(blk, rhs)| {
+        let jobs: Vec<_> = self
+            .blocks
+            .iter_mut()
+            .zip(rhs)
+            .zip(&self.refactor)
+            .enumerate()
+            .filter(|(_, (_, &todo))| todo)
+            .map(|(fi, (job, _))| (fi, job))
+            .collect();
+        let results: Vec<Option<u32>> = run_par(pool, jobs, |(fi, (blk, rhs))| {
             let (f0, n) = (blk.first, blk.n);
             let x = &start[f0..f0 + n];
             let m = &mut blk.matrix;
@@ -469,9 +551,9 @@ impl Mechanics {
                 rhs[i] = 0.0;
             }
             blk.factor.clone_from(&blk.matrix);
-            blk.factor.factorize().is_ok()
+            blk.factor.factorize().is_err().then_some(fi as u32)
         });
-        results.iter().position(|ok| !ok).map(|bad| bad as u32)
+        results.into_iter().flatten().next()
     }
 }
 
