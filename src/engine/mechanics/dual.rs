@@ -76,7 +76,8 @@ pub(super) struct ContactSpace {
     row_column: Vec<u32>,
     row_value: Vec<f64>,
     /// The preconditioner's blocks: the columns of one pair of filaments (`group_start`, CSR
-    /// over columns), each with its dense Cholesky factor (row-major, at `group_offset`).
+    /// over columns), each with the inverse of its diagonal block (row-major, at
+    /// `group_offset`).
     group_start: Vec<u32>,
     group_offset: Vec<usize>,
     group_factor: Vec<f64>,
@@ -392,9 +393,9 @@ impl ContactSpace {
         self.factor_groups();
     }
 
-    /// Dense Cholesky factor of each group's diagonal block of S. A pivot lost to rounding
-    /// (columns of one pair nearly parallel) is replaced by the diagonal entry, which keeps
-    /// the preconditioner positive definite.
+    /// The inverse of each group's diagonal block of S (row-major), from its dense Cholesky
+    /// factor. A pivot lost to rounding (columns of one pair nearly parallel) is replaced by
+    /// the diagonal entry, which keeps the preconditioner positive definite.
     fn factor_groups(&mut self) {
         self.group_offset.clear();
         self.group_factor.clear();
@@ -417,6 +418,11 @@ impl ContactSpace {
                 }
             }
             let l = &mut self.group_factor[off..off + m * m];
+            if m == 1 {
+                // a single contact: store 1/S_cc
+                l[0] = 1.0 / l[0];
+                continue;
+            }
             for i in 0..m {
                 for j in 0..=i {
                     let mut s = l[i * m + j];
@@ -432,6 +438,19 @@ impl ContactSpace {
                     }
                 }
             }
+            // the explicit inverse, column by column (applying it is one product, with no
+            // chain of divisions)
+            let mut inverse = vec![0.0; m * m];
+            let mut e = vec![0.0; m];
+            for j in 0..m {
+                e.fill(0.0);
+                e[j] = 1.0;
+                dense_solve(l, &mut e);
+                for i in 0..m {
+                    inverse[i * m + j] = e[i];
+                }
+            }
+            l.copy_from_slice(&inverse);
         }
     }
 
@@ -457,7 +476,7 @@ impl ContactSpace {
             (&self.group_start, &self.group_offset, &self.group_factor);
         // symmetric block Gauss–Seidel over the groups: M = (D + L)·D⁻¹·(D + Lᵀ), D the
         // groups' diagonal blocks (solved by their Cholesky factors), in column order
-        let (mut t, mut later) = (Vec::new(), Vec::new());
+        let (mut t, mut later, mut spill) = (Vec::new(), Vec::new(), Vec::new());
         let precondition = |r: &[f64], z: &mut [f64]| {
             for g in 0..groups.len() - 1 {
                 let (a, b) = (groups[g] as usize, groups[g + 1] as usize);
@@ -472,7 +491,7 @@ impl ContactSpace {
                     }
                     z[c] = s;
                 }
-                dense_solve(&factors[offsets[g]..], &mut z[a..b]);
+                apply_inverse(&factors[offsets[g]..], &mut z[a..b], &mut spill);
             }
             // backward, (D + Lᵀ)·z = D·y: once a group's z is final, its rows' entries below
             // the group carry it to the earlier groups' sums
@@ -482,7 +501,7 @@ impl ContactSpace {
                 let (a, b) = (groups[g] as usize, groups[g + 1] as usize);
                 t.clear();
                 t.extend_from_slice(&later[a..b]);
-                dense_solve(&factors[offsets[g]..], &mut t);
+                apply_inverse(&factors[offsets[g]..], &mut t, &mut spill);
                 for (zc, tc) in z[a..b].iter_mut().zip(&t) {
                     *zc -= tc;
                 }
@@ -569,15 +588,28 @@ impl ContactSpace {
     }
 }
 
+/// x ← M·x for a dense row-major m×m matrix M at the start of `inv` (m = x.len());
+/// `scratch` holds the product.
+#[inline]
+fn apply_inverse(inv: &[f64], x: &mut [f64], scratch: &mut Vec<f64>) {
+    let m = x.len();
+    if m == 1 {
+        x[0] *= inv[0];
+        return;
+    }
+    scratch.clear();
+    scratch.extend(
+        inv[..m * m]
+            .chunks_exact(m)
+            .map(|row| row.iter().zip(x.iter()).map(|(a, b)| a * b).sum::<f64>()),
+    );
+    x.copy_from_slice(scratch);
+}
+
 /// x ← (L·Lᵀ)⁻¹·x for a dense row-major Cholesky factor L of size x.len() (at the start of `l`).
 #[inline]
 fn dense_solve(l: &[f64], x: &mut [f64]) {
     let m = x.len();
-    if m == 1 {
-        // most groups are a single contact
-        x[0] /= l[0] * l[0];
-        return;
-    }
     for i in 0..m {
         let mut s = x[i];
         for k in 0..i {
