@@ -171,7 +171,22 @@ fn killed_and_resumed_runs_equal_an_uninterrupted_one() {
     let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
     assert!(v["final_state"]["nucleators_branched"].as_u64().unwrap() > 0);
     assert!(v["counters"]["active_couplings"].as_u64().unwrap() > 0);
-    assert!(v["final_state"]["lid_stress"].as_f64().unwrap() > 0.0);
+    // the lid holds the network: σ_top > 0 in most samples (it fluctuates to 0 at instants)
+    let series = std::fs::read_to_string(reference.join("timeseries.csv")).unwrap();
+    let column = series
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|h| h == "lid_stress")
+        .unwrap();
+    let stresses: Vec<f64> = series
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(column).unwrap().parse().unwrap())
+        .collect();
+    let pushed = stresses.iter().filter(|&&s| s > 0.0).count();
+    assert!(2 * pushed > stresses.len(), "{pushed} of {}", stresses.len());
 
     let mut rng = 0x9E37_79B9_7F4A_7C15u64;
     let mut killed = 0;

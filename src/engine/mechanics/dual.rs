@@ -11,7 +11,9 @@
 //!
 //! S has one row per column and couples two columns only when they touch a common filament,
 //! so it is small and sparse (tens of entries per row); it is built from W_f = L_f⁻¹·G_f per
-//! filament (S_f = W_fᵀ·W_f) and solved by conjugate gradient with a Jacobi preconditioner.
+//! filament (S_f = W_fᵀ·W_f) and solved by conjugate gradient preconditioned by symmetric
+//! block Gauss–Seidel, one block per pair of filaments (the contacts of a pair are nearly
+//! parallel columns; each block is applied exactly).
 //! The residual of the full system after any iterate μ is b − A·Δx = −G·K·r_S (r_S the
 //! residual of S), so the iteration stops on the full system's own criteria.
 
