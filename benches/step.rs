@@ -135,12 +135,7 @@ fn step(c: &mut Criterion) {
                 b.iter_custom(|iters| replay.time(iters))
             });
             let all = replay.segments();
-            let clean: Vec<&Segment> = all.iter().filter(|s| s.clean()).collect();
-            let (seg, which) = if clean.len() >= CLEAN {
-                (clean, "clean")
-            } else {
-                (all.iter().collect(), "CONTENDED: all")
-            };
+            let (seg, which) = common::clean_or_all(&all, Segment::clean, CLEAN);
             let us = |s: f64| s * 1e6 / vertices as f64;
             let median = |f: fn(&Segment) -> f64| {
                 common::median(&mut seg.iter().map(|s| f(s)).collect::<Vec<_>>())

@@ -17,6 +17,12 @@ pub const SHIPPED: [u32; 3] = [250, 1000, 4000];
 /// The bench scene with `n` filaments and `run.threads = threads`, and a one-line note on how
 /// its `[steric]` section was treated.
 pub fn bench_scene(n: u32, threads: u32) -> (Scene, String) {
+    bench_scene_with(n, threads, &[])
+}
+
+/// [`bench_scene`] with further `KEY=VALUE` overrides (`--set` syntax), applied after
+/// `filament.initial_count` and `run.threads`.
+pub fn bench_scene_with(n: u32, threads: u32, extra: &[&str]) -> (Scene, String) {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes");
     let file = if SHIPPED.contains(&n) {
         root.join(format!("bench_N{n}.toml"))
@@ -25,10 +31,11 @@ pub fn bench_scene(n: u32, threads: u32) -> (Scene, String) {
     };
     let name = file.display().to_string();
     let text = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let overrides = vec![
+    let mut overrides = vec![
         format!("filament.initial_count={n}"),
         format!("run.threads={threads}"),
     ];
+    overrides.extend(extra.iter().map(|s| s.to_string()));
     let strip = std::env::var("ACTINET_BENCH_STERIC").is_ok_and(|v| v == "off");
     if !strip {
         match Scene::from_toml_with_overrides(&text, &name, &overrides) {
@@ -80,6 +87,21 @@ pub fn median(v: &mut [f64]) -> f64 {
         v[m]
     } else {
         0.5 * (v[m - 1] + v[m])
+    }
+}
+
+/// The items that are `clean` when there are at least `need` of them, labelled "clean", else
+/// all items, labelled "CONTENDED: all" (what a summary line trusts on a shared machine).
+pub fn clean_or_all<T>(
+    all: &[T],
+    clean: impl Fn(&T) -> bool,
+    need: usize,
+) -> (Vec<&T>, &'static str) {
+    let picked: Vec<&T> = all.iter().filter(|s| clean(s)).collect();
+    if picked.len() >= need {
+        (picked, "clean")
+    } else {
+        (all.iter().collect(), "CONTENDED: all")
     }
 }
 

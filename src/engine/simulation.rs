@@ -248,6 +248,22 @@ impl Simulation {
         self.last
     }
 
+    /// The constants the next step's mechanics will use (the walls at the current lid height),
+    /// for benches and tools that drive [`Mechanics`] themselves.
+    pub fn step_constants(&self) -> StepConstants {
+        StepConstants {
+            walls: self.walls(),
+            ..self.constants
+        }
+    }
+
+    /// The steric settings the next step's contact search will use (`None` without
+    /// `[steric]`; the margin is 0 when `solver.contact_iterations` = 1), for benches and tools
+    /// that call [`ContactSearch::steric_couplings`] themselves.
+    pub fn steric_constants(&self) -> Option<StericConstants> {
+        self.steric
+    }
+
     fn walls(&self) -> Option<Walls> {
         self.constants.walls.map(|w| Walls {
             lid: self.world.lid_height.unwrap_or(w.lid),
@@ -294,13 +310,7 @@ impl Simulation {
             .world
             .filaments
             .iter_mut()
-            .map(|f| FilamentInput {
-                first: f.first as usize,
-                count: f.vertex_count as usize,
-                length: f.length,
-                fixed: f.fixed_vertices(),
-                noise: &mut f.noise,
-            })
+            .map(FilamentInput::of)
             .collect();
         self.mechanics
             .prepare(&self.world.positions, inputs, &c, pool);

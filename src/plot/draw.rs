@@ -13,7 +13,10 @@ static REGISTER: Once = Once::new();
 /// Font family name the bundled font is registered under.
 const FAMILY: &str = "sans-serif";
 
-fn register_font() {
+/// Registers the bundled DejaVu Sans as plotters' `sans-serif` family (once). This crate's
+/// plotters draws text with ab_glyph and no system fonts, so anything else that draws with it
+/// in the same program needs this first: criterion's plots in the benches, for one.
+pub fn register_font() {
     REGISTER.call_once(|| {
         if plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_err() {
             unreachable!("the bundled DejaVu Sans is a valid TrueType font");

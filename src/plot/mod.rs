@@ -9,6 +9,7 @@
 
 pub mod cli;
 mod draw;
+pub use draw::register_font;
 pub mod overview;
 
 use std::path::Path;

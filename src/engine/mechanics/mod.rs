@@ -17,6 +17,7 @@
 mod dual;
 
 use super::coupling::{Candidate, Coupling};
+use crate::model::Filament;
 use crate::physics::confinement::Walls;
 use crate::physics::constraints::{restore_lengths, ConstraintWorkspace};
 use crate::physics::{axial, bending, drag};
@@ -160,6 +161,20 @@ pub struct FilamentInput<'a> {
     pub length: f64,
     pub fixed: usize,
     pub noise: &'a mut rand_chacha::ChaCha8Rng,
+}
+
+impl<'a> FilamentInput<'a> {
+    /// The input of filament `f` of the world: its vertex range, length, clamped vertices and
+    /// thermal stream (drawn from by [`Mechanics::prepare`]).
+    pub fn of(f: &'a mut Filament) -> FilamentInput<'a> {
+        FilamentInput {
+            first: f.first as usize,
+            count: f.vertex_count as usize,
+            length: f.length,
+            fixed: f.fixed_vertices(),
+            noise: &mut f.noise,
+        }
+    }
 }
 
 /// Fewer independent jobs than this run on the calling thread (dispatch would cost more).
