@@ -186,6 +186,8 @@ impl Replay {
 }
 
 fn step(c: &mut Criterion) {
+    // criterion draws its plots with this crate's plotters, which has no system fonts
+    actinet::plot::register_font();
     let mut group = c.benchmark_group("network");
     group.sampling_mode(SamplingMode::Flat);
     let only: Option<Vec<u32>> = std::env::var("ACTINET_BENCH_COUNTS")

@@ -53,6 +53,8 @@ impl Replay {
 }
 
 fn sections(c: &mut Criterion) {
+    // criterion draws its plots with this crate's plotters, which has no system fonts
+    actinet::plot::register_font();
     let mut g = c.benchmark_group("single_filament_step");
     g.measurement_time(Duration::from_secs(2))
         .warm_up_time(Duration::from_millis(300));

@@ -85,6 +85,8 @@ fn chain(n: usize, b: f64) -> Vec<Vector3<f64>> {
 }
 
 fn banded(c: &mut Criterion) {
+    // criterion draws its plots with this crate's plotters, which has no system fonts
+    actinet::plot::register_font();
     let (scene, _) = common::bench_scene(1000, 1);
     let k = constants(&scene, false);
     let ds = scene.filament.segmentation;
@@ -282,6 +284,8 @@ impl CoupledSystem {
 }
 
 fn conjugate_gradient(c: &mut Criterion) {
+    // criterion draws its plots with this crate's plotters, which has no system fonts
+    actinet::plot::register_font();
     let defaults = SolverParams::default();
     let params = CgParams {
         tolerance: defaults.tolerance,

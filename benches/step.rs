@@ -122,6 +122,8 @@ impl Segment {
 }
 
 fn step(c: &mut Criterion) {
+    // criterion draws its plots with this crate's plotters, which has no system fonts
+    actinet::plot::register_font();
     for threads in THREADS {
         let mut group = c.benchmark_group(format!("step/threads={threads}"));
         for n in COUNTS {

@@ -53,6 +53,8 @@ fn segments(world: &World) -> (Vec<Vector3<f64>>, Vec<u32>, Vec<u32>, f64) {
 }
 
 fn steric(c: &mut Criterion) {
+    // criterion draws its plots with this crate's plotters, which has no system fonts
+    actinet::plot::register_font();
     let mut group = c.benchmark_group("steric");
     let mut sample_pairs: Vec<[Vector3<f64>; 4]> = Vec::new();
     for n in COUNTS {
