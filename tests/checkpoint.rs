@@ -186,7 +186,11 @@ fn killed_and_resumed_runs_equal_an_uninterrupted_one() {
         .map(|l| l.split(',').nth(column).unwrap().parse().unwrap())
         .collect();
     let pushed = stresses.iter().filter(|&&s| s > 0.0).count();
-    assert!(2 * pushed > stresses.len(), "{pushed} of {}", stresses.len());
+    assert!(
+        2 * pushed > stresses.len(),
+        "{pushed} of {}",
+        stresses.len()
+    );
 
     let mut rng = 0x9E37_79B9_7F4A_7C15u64;
     let mut killed = 0;
