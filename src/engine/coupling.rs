@@ -49,11 +49,6 @@ pub struct Coupling {
 }
 
 impl Coupling {
-    /// Spans more than one filament (then the preconditioner does not see all of it).
-    pub fn is_cross(&self) -> bool {
-        (1..self.len as usize).any(|a| self.filament[a] != self.filament[0])
-    }
-
     /// True closest distance of a steric contact's two segments at positions `pos` (µm).
     pub fn true_distance(&self, pos: &[Vector3<f64>]) -> f64 {
         let [a0, a1, b0, b1] = self.vertex.map(|v| v as usize);

@@ -232,11 +232,6 @@ impl Mechanics {
         }
     }
 
-    /// Columns (rank-one coupling terms) of the last solve's contact space.
-    pub fn coupling_columns(&self) -> usize {
-        self.contact_space.columns()
-    }
-
     /// The vertices clamped in place this step (valid after [`Mechanics::prepare`]).
     pub fn pinned(&self) -> &[bool] {
         &self.pinned
