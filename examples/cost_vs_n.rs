@@ -5,7 +5,7 @@
 //! cargo build --release
 //! cargo run --release --example cost_vs_n -- --out bench-cost [--n 250,1000,4000] \
 //!     [--threads 1,2] [--duration 0.01] [--fixed-density] [--set KEY=VALUE ...]
-//! cargo run --release --example cost_vs_n -- --out bench-cost --replot   # redraw from the CSV
+//! cargo run --release --example cost_vs_n -- --out bench-cost --replot [--fixed-density] [--set …]   # redraw from the CSV
 //! ```
 //!
 //! `--fixed-density` widens the piston with N (R = 0.5 µm·√(N/1000)) so that every N has the
@@ -143,7 +143,7 @@ fn main() -> Result<(), String> {
     } else {
         measure_all(&out, &ns, &threads, duration, &extra, fixed_density)?
     };
-    report(&out, &rows, &threads, duration, fixed_density)
+    report(&out, &rows, &threads, duration, fixed_density, &extra)
 }
 
 /// Reads back the rows of a `cost_vs_n.csv`.
@@ -213,6 +213,7 @@ fn report(
     threads: &[u32],
     duration: f64,
     fixed_density: bool,
+    extra: &[String],
 ) -> Result<(), String> {
     let mut csv = String::from(
         "n,threads,vertices,vertex_steps,wall_s,cpu_s,cpu_us_per_vertex_step,\
@@ -294,11 +295,17 @@ fn report(
         caption: Some(format!(
             "scenes/bench_N1000.toml with filament.initial_count = N ({}),\n\
              run.duration = {duration} s from the random placement, dt = 5e-4 s; one run per point.\n\
-             Wall time on a shared machine; CPU = user + system CPU of the process.",
+             Settings: {}.\n\
+             CPU = user + system CPU of the process.",
             if fixed_density {
                 "R = 0.5 µm·√(N/1000): fixed density"
             } else {
                 "same piston, so density grows with N"
+            },
+            if extra.is_empty() {
+                "the scene's defaults".to_string()
+            } else {
+                extra.join(", ")
             }
         )),
     };
