@@ -127,6 +127,7 @@ impl SolveCase {
             mechanics.pinned(),
             &mut couplings,
             &mut candidates,
+            None,
         );
         // room for every candidate joining, as the engine's reused vector has
         couplings.reserve(candidates.len());

@@ -81,7 +81,7 @@ fn steric(c: &mut Criterion) {
         let mut search = ContactSearch::default();
         let mut out: Vec<Coupling> = Vec::new();
         let mut far = Vec::new();
-        search.steric_couplings(&world, &constants, &pinned, &mut out, &mut far);
+        search.steric_couplings(&world, &constants, &pinned, &mut out, &mut far, None);
         let candidates = out.len() + far.len();
         let active = out.len();
         let mut grid = SegmentGrid::default();
@@ -119,7 +119,14 @@ fn steric(c: &mut Criterion) {
             b.iter(|| {
                 out.clear();
                 far.clear();
-                search.steric_couplings(black_box(&world), &constants, &pinned, &mut out, &mut far);
+                search.steric_couplings(
+                    black_box(&world),
+                    &constants,
+                    &pinned,
+                    &mut out,
+                    &mut far,
+                    None,
+                );
                 black_box(out.len() + far.len())
             })
         });
@@ -146,7 +153,7 @@ fn steric(c: &mut Criterion) {
         let search_s = time_median(&mut || {
             out.clear();
             far.clear();
-            search.steric_couplings(&world, &constants, &pinned, &mut out, &mut far);
+            search.steric_couplings(&world, &constants, &pinned, &mut out, &mut far, None);
             black_box(out.len() + far.len());
         });
         let grid_s = time_median(&mut || {

@@ -218,7 +218,8 @@ impl ContactSearch {
     /// Appends to `out` the steric contacts among the segments of `world` (pairs of different
     /// filaments closer than 2r; a daughter's first segment and the mother segments next to its
     /// junction are excluded), and to `candidates` the pairs between 2r and 2r + margin.
-    /// `pinned(v)` tells clamped vertices.
+    /// `pinned(v)` tells clamped vertices. On `pool` the cell layers are searched in parallel
+    /// and their findings appended in layer order: the same lists as a serial search.
     pub fn steric_couplings(
         &mut self,
         world: &World,
@@ -226,6 +227,7 @@ impl ContactSearch {
         pinned: &[bool],
         out: &mut Vec<Coupling>,
         candidates: &mut Vec<Candidate>,
+        pool: Option<&rayon::ThreadPool>,
     ) {
         self.midpoints.clear();
         self.segment_vertex.clear();
@@ -279,7 +281,7 @@ impl ContactSearch {
             }
             false
         };
-        self.grid.for_each_pair(|i, j| {
+        let visit = |i: u32, j: u32, out: &mut Vec<Coupling>, candidates: &mut Vec<Candidate>| {
             let (i, j) = (i as usize, j as usize);
             if sf[i] == sf[j] {
                 return;
@@ -329,7 +331,30 @@ impl ContactSearch {
                 contact: c.contact,
                 relinearized: 0,
             });
-        });
+        };
+        let grid = &self.grid;
+        match pool {
+            Some(p) if grid.slabs() > 1 => {
+                use rayon::prelude::*;
+                let found: Vec<(Vec<Coupling>, Vec<Candidate>)> = p.install(|| {
+                    (0..grid.slabs())
+                        .into_par_iter()
+                        .map(|z| {
+                            let (mut o, mut k) = (Vec::new(), Vec::new());
+                            grid.for_each_pair_from_slabs(z..z + 1, |i, j| {
+                                visit(i, j, &mut o, &mut k)
+                            });
+                            (o, k)
+                        })
+                        .collect()
+                });
+                for (o, k) in found {
+                    out.extend(o);
+                    candidates.extend(k);
+                }
+            }
+            _ => grid.for_each_pair(|i, j| visit(i, j, out, candidates)),
+        }
     }
 }
 

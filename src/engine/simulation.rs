@@ -324,6 +324,7 @@ impl Simulation {
                 self.mechanics.pinned(),
                 &mut self.couplings,
                 &mut self.candidates,
+                pool,
             );
         }
         if let Some(b) = &self.branches {

@@ -87,7 +87,23 @@ impl SegmentGrid {
 
     /// Calls `visit(i, j)` (i < j) once for every pair of binned items closer than the cell
     /// size given to [`SegmentGrid::build`], and for no other pair.
-    pub fn for_each_pair(&self, mut visit: impl FnMut(u32, u32)) {
+    pub fn for_each_pair(&self, visit: impl FnMut(u32, u32)) {
+        self.for_each_pair_from_slabs(0..self.slabs(), visit);
+    }
+
+    /// Number of cell layers along z (0 when empty).
+    pub fn slabs(&self) -> usize {
+        self.dims[2]
+    }
+
+    /// [`SegmentGrid::for_each_pair`] restricted to the pairs whose first cell (in the visiting
+    /// order) lies in the z layers `slabs`: disjoint ranges visit disjoint pairs, and the
+    /// layers in order visit them in the order of [`SegmentGrid::for_each_pair`].
+    pub fn for_each_pair_from_slabs(
+        &self,
+        slabs: std::ops::Range<usize>,
+        mut visit: impl FnMut(u32, u32),
+    ) {
         let [nx, ny, nz] = self.dims;
         if nx == 0 {
             return;
@@ -95,7 +111,7 @@ impl SegmentGrid {
         let reach2 = self.reach * self.reach;
         let (ids, pts) = (&self.sorted, &self.sorted_points);
         let range = |c: usize| self.starts[c] as usize..self.starts[c + 1] as usize;
-        for z in 0..nz {
+        for z in slabs.start..slabs.end.min(nz) {
             for y in 0..ny {
                 for x in 0..nx {
                     let c = (z * ny + y) * nx + x;
