@@ -117,7 +117,7 @@ impl SolveCase {
     /// A fresh copy of the state, prepared as `Simulation::mechanics` prepares a step.
     fn prepare(&self, mechanics: &mut Mechanics, search: &mut ContactSearch) -> Prepared {
         let mut world = self.world.clone();
-        let inputs = world.filaments.iter_mut().map(FilamentInput::of).collect();
+        let inputs = world.filaments.iter_mut().map(FilamentInput::of);
         mechanics.prepare(&world.positions, inputs, &self.constants, None);
         let mut couplings = Vec::new();
         let mut candidates = Vec::new();

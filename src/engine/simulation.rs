@@ -117,6 +117,9 @@ pub struct Simulation {
     bottom: BottomSegments,
     tip_contact: Vec<Vector3<f64>>,
     spare: Vec<Vector3<f64>>,
+    /// Scratch of `grow`, kept to reuse its storage: plus-end loads and the next filament list.
+    loads: Vec<f64>,
+    spare_filaments: Vec<Filament>,
     constraints: ConstraintWorkspace,
     pool: Option<rayon::ThreadPool>,
     last: StepReport,
@@ -204,6 +207,8 @@ impl Simulation {
             bottom: BottomSegments::default(),
             tip_contact: Vec::new(),
             spare: Vec::new(),
+            loads: Vec::new(),
+            spare_filaments: Vec::new(),
             constraints: ConstraintWorkspace::default(),
             pool,
             last: StepReport::default(),
@@ -306,12 +311,7 @@ impl Simulation {
     fn mechanics(&mut self) -> MechanicsOutcome {
         let c = self.constants;
         let pool = self.pool.as_ref();
-        let inputs: Vec<FilamentInput<'_>> = self
-            .world
-            .filaments
-            .iter_mut()
-            .map(FilamentInput::of)
-            .collect();
+        let inputs = self.world.filaments.iter_mut().map(FilamentInput::of);
         self.mechanics
             .prepare(&self.world.positions, inputs, &c, pool);
         self.couplings.clear();
@@ -484,18 +484,22 @@ impl Simulation {
             fp.segmentation,
         );
         let memory = load_memory(self.scene.medium.kt, f0, v0);
-        let loads: Vec<f64> = self
-            .world
-            .filaments
-            .iter()
-            .map(|f| if f.capped { 0.0 } else { self.plus_end_load(f) })
-            .collect();
+        let mut loads = std::mem::take(&mut self.loads);
+        loads.clear();
+        loads.extend(self.world.filaments.iter().map(|f| {
+            if f.capped {
+                0.0
+            } else {
+                self.plus_end_load(f)
+            }
+        }));
         let mut spare = std::mem::take(&mut self.spare);
         spare.clear();
         let mut removed = 0;
-        let old = std::mem::take(&mut self.world.filaments);
-        let mut kept = Vec::with_capacity(old.len());
-        for (mut f, load) in old.into_iter().zip(loads) {
+        let mut kept = std::mem::take(&mut self.spare_filaments);
+        kept.clear();
+        let mut old = std::mem::take(&mut self.world.filaments);
+        for (mut f, &load) in old.drain(..).zip(&loads) {
             let pos = &self.world.positions[f.range()];
             if f.capped {
                 spare.extend_from_slice(pos);
@@ -532,6 +536,8 @@ impl Simulation {
             kept.push(f);
         }
         self.world.filaments = kept;
+        self.spare_filaments = old;
+        self.loads = loads;
         std::mem::swap(&mut self.world.positions, &mut spare);
         self.spare = spare;
         self.world.reindex();

@@ -5,11 +5,29 @@
 
 /// A symmetric band matrix holding its lower band row by row: entry (i, j), i − w ≤ j ≤ i, at
 /// `data[i·(w+1) + (i − j)]`.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Default)]
 pub struct BandedSpd {
     dim: usize,
     half_bandwidth: usize,
     data: Vec<f64>,
+}
+
+impl Clone for BandedSpd {
+    fn clone(&self) -> Self {
+        BandedSpd {
+            dim: self.dim,
+            half_bandwidth: self.half_bandwidth,
+            data: self.data.clone(),
+        }
+    }
+
+    /// Copies into the existing storage (no allocation once it is large enough): the step
+    /// copies every filament's matrix into its factor this way.
+    fn clone_from(&mut self, source: &Self) {
+        self.dim = source.dim;
+        self.half_bandwidth = source.half_bandwidth;
+        self.data.clone_from(&source.data);
+    }
 }
 
 /// The matrix was not positive definite (pivot `index` was `pivot` ≤ 0).

@@ -17,6 +17,8 @@ pub struct SegmentGrid {
     sorted_points: Vec<Vector3<f64>>,
     /// Pairs farther apart than this (the requested cell size, µm) are not visited.
     reach: f64,
+    /// Fill cursors of `build` (kept to reuse their storage).
+    fill: Vec<u32>,
 }
 
 /// Most cells per binned item before the cell size is enlarged (bounds memory for sparse
@@ -64,7 +66,9 @@ impl SegmentGrid {
             self.starts[c + 1] += self.starts[c];
         }
         self.sorted.resize(n, 0);
-        let mut fill: Vec<u32> = self.starts[..ncell].to_vec();
+        let fill = &mut self.fill;
+        fill.clear();
+        fill.extend_from_slice(&self.starts[..ncell]);
         for (i, &c) in self.cell_of.iter().enumerate() {
             self.sorted[fill[c as usize] as usize] = i as u32;
             fill[c as usize] += 1;

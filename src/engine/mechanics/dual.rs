@@ -17,7 +17,7 @@
 //! The residual of the full system after any iterate μ is b − A·Δx = −G·K·r_S (r_S the
 //! residual of S), so the iteration stops on the full system's own criteria.
 
-use super::{run_par, split_lengths, Block};
+use super::{run_jobs, split_lengths, Block};
 use crate::engine::coupling::{Coupling, CouplingKind};
 use crate::solver::cg::{self, CgInfo, CgWorkspace};
 use nalgebra::Vector3;
@@ -96,6 +96,14 @@ pub(super) struct ContactSpace {
     /// Position of a vertex in `touched` while indexing (u32::MAX otherwise).
     vertex_position: Vec<u32>,
     cg: CgWorkspace,
+    /// Scratch, kept to reuse its storage: fill cursors of `index`, the dense inverse and
+    /// unit vector of `factor_groups`, the backward sweep's sums and products of `solve`.
+    fill: Vec<u32>,
+    inverse: Vec<f64>,
+    unit: Vec<f64>,
+    sweep_t: Vec<f64>,
+    sweep_later: Vec<f64>,
+    sweep_spill: Vec<f64>,
 }
 
 /// How the solve of S stops: the full system's residual against these bounds.
@@ -158,9 +166,11 @@ impl ContactSpace {
         for f in 0..filaments {
             self.slot_start[f + 1] += self.slot_start[f];
         }
-        // the columns of one pair of filaments are consecutive (a stable sort keeps them in
-        // coupling order): they form one block of the preconditioner
-        self.columns.sort_by_key(|c| c.filaments);
+        // the columns of one pair of filaments are consecutive, in coupling order (the key is
+        // unique, so the unstable sort, which needs no buffer, is deterministic): they form one
+        // block of the preconditioner
+        self.columns
+            .sort_unstable_by_key(|c| (c.filaments, c.coupling, c.axis));
         self.group_start.clear();
         for (c, col) in self.columns.iter().enumerate() {
             if c == 0 || self.columns[c - 1].filaments != col.filaments {
@@ -171,7 +181,9 @@ impl ContactSpace {
         self.slot_column.clear();
         self.slot_column
             .resize(self.slot_start[filaments] as usize, 0);
-        let mut fill: Vec<u32> = self.slot_start[..filaments].to_vec();
+        let fill = &mut self.fill;
+        fill.clear();
+        fill.extend_from_slice(&self.slot_start[..filaments]);
         for (c, col) in self.columns.iter_mut().enumerate() {
             for side in 0..2 {
                 let f = col.filaments[side] as usize;
@@ -216,7 +228,9 @@ impl ContactSpace {
             self.term_start[self.touched.len()] as usize,
             (0, Vector3::zeros()),
         );
-        let mut fill: Vec<u32> = self.term_start[..self.touched.len()].to_vec();
+        let fill = &mut self.fill;
+        fill.clear();
+        fill.extend_from_slice(&self.term_start[..self.touched.len()]);
         for (c, col) in self.columns.iter().enumerate() {
             let cp = &couplings[col.coupling as usize];
             for a in 0..cp.len as usize {
@@ -265,60 +279,65 @@ impl ContactSpace {
         self.products.resize_with(blocks.len(), Default::default);
         let (columns, slot_start, slot_column) =
             (&self.columns, &self.slot_start, &self.slot_column);
-        let jobs: Vec<_> = self
+        let jobs = self
             .products
             .iter_mut()
             .zip(blocks)
             .enumerate()
-            .filter(|(fi, _)| dirty[*fi])
-            .collect();
-        run_par(pool, jobs, |(fi, (p, blk))| {
-            let dim = 3 * blk.n;
-            let off = 3 * blk.first;
-            p.v.clear();
-            p.v.extend_from_slice(&own[off..off + dim]);
-            blk.factor.forward(&mut p.v, 0);
-            let slots = &slot_column[slot_start[fi] as usize..slot_start[fi + 1] as usize];
-            let m = slots.len();
-            p.w.clear();
-            p.w.resize(m * dim, 0.0);
-            p.first_row.clear();
-            for (s, &c) in slots.iter().enumerate() {
-                let col = &columns[c as usize];
-                let cp = &couplings[col.coupling as usize];
-                let w = &mut p.w[s * dim..(s + 1) * dim];
-                for a in 0..cp.len as usize {
-                    if cp.filament[a] as usize != fi {
-                        continue;
+            .filter(|(fi, _)| dirty[*fi]);
+        run_jobs(
+            pool,
+            blocks.len(),
+            jobs,
+            |(fi, (p, blk))| {
+                let dim = 3 * blk.n;
+                let off = 3 * blk.first;
+                p.v.clear();
+                p.v.extend_from_slice(&own[off..off + dim]);
+                blk.factor.forward(&mut p.v, 0);
+                let slots = &slot_column[slot_start[fi] as usize..slot_start[fi + 1] as usize];
+                let m = slots.len();
+                p.w.clear();
+                p.w.resize(m * dim, 0.0);
+                p.first_row.clear();
+                for (s, &c) in slots.iter().enumerate() {
+                    let col = &columns[c as usize];
+                    let cp = &couplings[col.coupling as usize];
+                    let w = &mut p.w[s * dim..(s + 1) * dim];
+                    for a in 0..cp.len as usize {
+                        if cp.filament[a] as usize != fi {
+                            continue;
+                        }
+                        let l = 3 * (cp.vertex[a] as usize - blk.first);
+                        let e = entry(cp, col.axis, a);
+                        w[l] += e.x;
+                        w[l + 1] += e.y;
+                        w[l + 2] += e.z;
                     }
-                    let l = 3 * (cp.vertex[a] as usize - blk.first);
-                    let e = entry(cp, col.axis, a);
-                    w[l] += e.x;
-                    w[l + 1] += e.y;
-                    w[l + 2] += e.z;
+                    // pinned vertices carry zero gradients: the column may vanish here
+                    let first = w.iter().position(|&x| x != 0.0).unwrap_or(dim);
+                    if first < dim {
+                        blk.factor.forward(w, first);
+                    }
+                    p.first_row.push(first);
                 }
-                // pinned vertices carry zero gradients: the column may vanish here
-                let first = w.iter().position(|&x| x != 0.0).unwrap_or(dim);
-                if first < dim {
-                    blk.factor.forward(w, first);
+                p.gram.clear();
+                p.gram.resize(m * m, 0.0);
+                p.wv.clear();
+                for s in 0..m {
+                    let ws = &p.w[s * dim..(s + 1) * dim];
+                    let fs = p.first_row[s];
+                    p.wv.push(dot_from(ws, &p.v, fs));
+                    for t in 0..=s {
+                        let from = fs.max(p.first_row[t]);
+                        let g = dot_from(ws, &p.w[t * dim..(t + 1) * dim], from);
+                        p.gram[s * m + t] = g;
+                        p.gram[t * m + s] = g;
+                    }
                 }
-                p.first_row.push(first);
-            }
-            p.gram.clear();
-            p.gram.resize(m * m, 0.0);
-            p.wv.clear();
-            for s in 0..m {
-                let ws = &p.w[s * dim..(s + 1) * dim];
-                let fs = p.first_row[s];
-                p.wv.push(dot_from(ws, &p.v, fs));
-                for t in 0..=s {
-                    let from = fs.max(p.first_row[t]);
-                    let g = dot_from(ws, &p.w[t * dim..(t + 1) * dim], from);
-                    p.gram[s * m + t] = g;
-                    p.gram[t * m + s] = g;
-                }
-            }
-        });
+            },
+            |()| {},
+        );
     }
 
     /// Assembles S = K⁻¹ + Σ_f S_f (its lower triangle, CSR: row c holds the columns d ≤ c in
@@ -442,17 +461,20 @@ impl ContactSpace {
             }
             // the explicit inverse, column by column (applying it is one product, with no
             // chain of divisions)
-            let mut inverse = vec![0.0; m * m];
-            let mut e = vec![0.0; m];
+            let (inverse, e) = (&mut self.inverse, &mut self.unit);
+            inverse.clear();
+            inverse.resize(m * m, 0.0);
+            e.clear();
+            e.resize(m, 0.0);
             for j in 0..m {
                 e.fill(0.0);
                 e[j] = 1.0;
-                dense_solve(l, &mut e);
+                dense_solve(l, e);
                 for i in 0..m {
                     inverse[i * m + j] = e[i];
                 }
             }
-            l.copy_from_slice(&inverse);
+            l.copy_from_slice(inverse);
         }
     }
 
@@ -478,7 +500,11 @@ impl ContactSpace {
             (&self.group_start, &self.group_offset, &self.group_factor);
         // symmetric block Gauss–Seidel over the groups: M = (D + L)·D⁻¹·(D + Lᵀ), D the
         // groups' diagonal blocks (solved by their Cholesky factors), in column order
-        let (mut t, mut later, mut spill) = (Vec::new(), Vec::new(), Vec::new());
+        let (t, later, spill) = (
+            &mut self.sweep_t,
+            &mut self.sweep_later,
+            &mut self.sweep_spill,
+        );
         let precondition = |r: &[f64], z: &mut [f64]| {
             for g in 0..groups.len() - 1 {
                 let (a, b) = (groups[g] as usize, groups[g + 1] as usize);
@@ -493,7 +519,7 @@ impl ContactSpace {
                     }
                     z[c] = s;
                 }
-                apply_inverse(&factors[offsets[g]..], &mut z[a..b], &mut spill);
+                apply_inverse(&factors[offsets[g]..], &mut z[a..b], spill);
             }
             // backward, (D + Lᵀ)·z = D·y: once a group's z is final, its rows' entries below
             // the group carry it to the earlier groups' sums
@@ -503,8 +529,8 @@ impl ContactSpace {
                 let (a, b) = (groups[g] as usize, groups[g + 1] as usize);
                 t.clear();
                 t.extend_from_slice(&later[a..b]);
-                apply_inverse(&factors[offsets[g]..], &mut t, &mut spill);
-                for (zc, tc) in z[a..b].iter_mut().zip(&t) {
+                apply_inverse(&factors[offsets[g]..], t, spill);
+                for (zc, tc) in z[a..b].iter_mut().zip(t.iter()) {
                     *zc -= tc;
                 }
                 for c in a..b {
@@ -564,29 +590,32 @@ impl ContactSpace {
         dx: &mut [f64],
         pool: Option<&rayon::ThreadPool>,
     ) {
-        let parts = split_lengths(dx, blocks.iter().map(|b| 3 * b.n));
-        let jobs: Vec<_> = parts
-            .into_iter()
+        let jobs = split_lengths(dx, blocks.iter().map(|b| 3 * b.n))
             .zip(blocks.iter().zip(&self.products))
-            .enumerate()
-            .collect();
+            .enumerate();
         let (slot_start, slot_column, mu) = (&self.slot_start, &self.slot_column, &self.mu);
-        run_par(pool, jobs, |(fi, (x, (blk, p)))| {
-            let dim = 3 * blk.n;
-            x.copy_from_slice(&p.v);
-            let slots = &slot_column[slot_start[fi] as usize..slot_start[fi + 1] as usize];
-            for (s, &c) in slots.iter().enumerate() {
-                let m = mu[c as usize];
-                let from = p.first_row[s];
-                for (xi, wi) in x[from..]
-                    .iter_mut()
-                    .zip(&p.w[s * dim + from..(s + 1) * dim])
-                {
-                    *xi -= m * wi;
+        run_jobs(
+            pool,
+            blocks.len(),
+            jobs,
+            |(fi, (x, (blk, p)))| {
+                let dim = 3 * blk.n;
+                x.copy_from_slice(&p.v);
+                let slots = &slot_column[slot_start[fi] as usize..slot_start[fi + 1] as usize];
+                for (s, &c) in slots.iter().enumerate() {
+                    let m = mu[c as usize];
+                    let from = p.first_row[s];
+                    for (xi, wi) in x[from..]
+                        .iter_mut()
+                        .zip(&p.w[s * dim + from..(s + 1) * dim])
+                    {
+                        *xi -= m * wi;
+                    }
                 }
-            }
-            blk.factor.backward(x);
-        });
+                blk.factor.backward(x);
+            },
+            |()| {},
+        );
     }
 }
 

@@ -177,36 +177,48 @@ impl<'a> FilamentInput<'a> {
     }
 }
 
-/// Fewer independent jobs than this run on the calling thread (dispatch would cost more).
+/// Fewer filaments than this run their jobs on the calling thread (dispatch would cost more).
 const MIN_PARALLEL_JOBS: usize = 256;
 
-/// Maps `f` over independent per-filament jobs, in parallel on `pool` when there are enough of
-/// them. Each job touches only its own data, so the results do not depend on the threads.
-fn run_par<T: Send, R: Send>(
+/// Runs independent per-filament jobs `f` over `jobs` (of a step with `filaments`
+/// filaments): on `pool` when there are enough filaments, else on the calling thread without
+/// allocating. Each job touches only its own data and `reduce` receives the results in job
+/// order either way, so nothing depends on the threads.
+fn run_jobs<T: Send, R: Send>(
     pool: Option<&rayon::ThreadPool>,
-    items: Vec<T>,
+    filaments: usize,
+    jobs: impl Iterator<Item = T>,
     f: impl Fn(T) -> R + Sync + Send,
-) -> Vec<R> {
+    mut reduce: impl FnMut(R),
+) {
     match pool {
-        Some(p) if items.len() >= MIN_PARALLEL_JOBS => {
-            p.install(|| items.into_par_iter().map(f).collect())
+        Some(p) if filaments >= MIN_PARALLEL_JOBS => {
+            let items: Vec<T> = jobs.collect();
+            let results: Vec<R> = p.install(|| items.into_par_iter().map(f).collect());
+            results.into_iter().for_each(reduce);
         }
-        _ => items.into_iter().map(f).collect(),
+        _ => jobs.for_each(|job| reduce(f(job))),
     }
 }
 
-/// Splits `data` into consecutive mutable chunks of the given lengths.
-fn split_lengths<'a, T>(
-    mut data: &'a mut [T],
+/// Consecutive mutable chunks of `data` of the given lengths, cut as they are asked for.
+fn split_lengths<T>(
+    data: &mut [T],
     lengths: impl Iterator<Item = usize>,
-) -> Vec<&'a mut [T]> {
-    let mut out = Vec::new();
-    for l in lengths {
-        let (head, tail) = std::mem::take(&mut data).split_at_mut(l);
-        out.push(head);
-        data = tail;
-    }
-    out
+) -> impl Iterator<Item = &mut [T]> {
+    let mut rest = data;
+    lengths.map(move |l| {
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(l);
+        rest = tail;
+        head
+    })
+}
+
+/// Cuts the next `n` elements off the front of `rest`.
+fn take_front<'a, T>(rest: &mut &'a mut [T], n: usize) -> &'a mut [T] {
+    let (head, tail) = std::mem::take(rest).split_at_mut(n);
+    *rest = tail;
+    head
 }
 
 impl Mechanics {
@@ -238,15 +250,17 @@ impl Mechanics {
     }
 
     /// First half of a step: drags, thermal forces, explicit forces, clamp flags. Call before
-    /// building couplings (they need [`Mechanics::pinned`]).
-    pub fn prepare(
+    /// building couplings (they need [`Mechanics::pinned`]). The filaments' vertices must be
+    /// consecutive, in filament order, and cover `positions`.
+    pub fn prepare<'f>(
         &mut self,
         positions: &[Vector3<f64>],
-        filaments: Vec<FilamentInput<'_>>,
+        filaments: impl ExactSizeIterator<Item = FilamentInput<'f>>,
         c: &StepConstants,
         pool: Option<&rayon::ThreadPool>,
     ) {
         let nv = positions.len();
+        let nf = filaments.len();
         self.start.clear();
         self.start.extend_from_slice(positions);
         self.forces.clear();
@@ -255,18 +269,50 @@ impl Mechanics {
         self.noise.resize(3 * nv, 0.0);
         self.pinned.clear();
         self.pinned.resize(nv, false);
-        self.blocks.resize_with(filaments.len(), Block::default);
-        for (blk, f) in self.blocks.iter_mut().zip(&filaments) {
-            blk.first = f.first;
-            blk.n = f.count;
-            blk.fixed = f.fixed.min(f.count);
-            blk.b = f.length / (f.count - 1) as f64;
-            blk.gamma = drag::vertex_drag(f.length, f.count as u32, c.radius, c.viscosity);
-            blk.ka = axial_stiffness(c, blk.gamma, blk.b);
-            for v in 0..blk.fixed {
-                self.pinned[f.first + v] = true;
-            }
-        }
+        self.blocks.resize_with(nf, Block::default);
+        let (mut forces, mut noise, mut pinned) = (
+            self.forces.as_mut_slice(),
+            self.noise.as_mut_slice(),
+            self.pinned.as_mut_slice(),
+        );
+        let jobs = filaments.zip(self.blocks.iter_mut()).map(move |(f, blk)| {
+            let n = f.count;
+            (
+                f,
+                blk,
+                take_front(&mut forces, n),
+                take_front(&mut noise, 3 * n),
+                take_front(&mut pinned, n),
+            )
+        });
+        let start = &self.start;
+        run_jobs(
+            pool,
+            nf,
+            jobs,
+            |(f, blk, forces, noise, pinned)| {
+                blk.first = f.first;
+                blk.n = f.count;
+                blk.fixed = f.fixed.min(f.count);
+                blk.b = f.length / (f.count - 1) as f64;
+                blk.gamma = drag::vertex_drag(f.length, f.count as u32, c.radius, c.viscosity);
+                blk.ka = axial_stiffness(c, blk.gamma, blk.b);
+                pinned[..blk.fixed].fill(true);
+                let x = &start[f.first..f.first + f.count];
+                bending::add_forces(x, blk.b, c.rigidity, forces);
+                axial::add_forces(x, blk.b, blk.ka, forces);
+                if c.kt > 0.0 {
+                    crate::rng::fill_gaussian(f.noise, noise);
+                    let amp = (2.0 * c.kt * blk.gamma / c.dt).sqrt();
+                    noise.iter_mut().for_each(|x| *x *= amp);
+                }
+            },
+            |()| {},
+        );
+        debug_assert!(self
+            .blocks
+            .windows(2)
+            .all(|w| w[1].first == w[0].first + w[0].n));
         self.mobility.clear();
         let mut smallest = f64::INFINITY;
         for blk in &self.blocks {
@@ -278,26 +324,6 @@ impl Mechanics {
             Some(t) if c.kt > 0.0 && smallest.is_finite() => t * smallest,
             _ => 0.0,
         };
-        let counts: Vec<usize> = filaments.iter().map(|f| f.count).collect();
-        let forces = split_lengths(&mut self.forces, counts.iter().copied());
-        let noise = split_lengths(&mut self.noise, counts.iter().map(|n| 3 * n));
-        let start = &self.start;
-        let jobs: Vec<_> = filaments
-            .into_iter()
-            .zip(forces)
-            .zip(noise)
-            .zip(self.blocks.iter())
-            .collect();
-        run_par(pool, jobs, |(((f, forces), noise), blk)| {
-            let x = &start[f.first..f.first + f.count];
-            bending::add_forces(x, blk.b, c.rigidity, forces);
-            axial::add_forces(x, blk.b, blk.ka, forces);
-            if c.kt > 0.0 {
-                crate::rng::fill_gaussian(f.noise, noise);
-                let amp = (2.0 * c.kt * blk.gamma / c.dt).sqrt();
-                noise.iter_mut().for_each(|x| *x *= amp);
-            }
-        });
     }
 
     /// Second half of a step: solves with contacts iterated to consistency, moves `positions`
@@ -459,21 +485,28 @@ impl Mechanics {
         }
         out.active_couplings = couplings.iter().filter(|c| c.active).count() as u32;
         // exact segment lengths
-        let counts: Vec<usize> = self.blocks.iter().map(|b| b.n).collect();
-        let parts = split_lengths(positions, counts.into_iter());
-        let jobs: Vec<_> = parts.into_iter().zip(self.blocks.iter_mut()).collect();
-        let errors = run_par(pool, jobs, |(x, blk)| {
-            restore_lengths(
-                x,
-                blk.b,
-                blk.fixed,
-                LENGTH_TOLERANCE,
-                20,
-                &mut blk.constraints,
-            )
-            .max_relative_error
-        });
-        out.length_error = errors.into_iter().fold(0.0, f64::max);
+        let mut rest = &mut positions[..];
+        let jobs = self
+            .blocks
+            .iter_mut()
+            .map(|blk| (take_front(&mut rest, blk.n), blk));
+        run_jobs(
+            pool,
+            nf,
+            jobs,
+            |(x, blk)| {
+                restore_lengths(
+                    x,
+                    blk.b,
+                    blk.fixed,
+                    LENGTH_TOLERANCE,
+                    20,
+                    &mut blk.constraints,
+                )
+                .max_relative_error
+            },
+            |e| out.length_error = out.length_error.max(e),
+        );
         for (fi, blk) in self.blocks.iter().enumerate() {
             for v in blk.first..blk.first + blk.n {
                 let d = (positions[v] - self.start[v]).norm();
@@ -524,46 +557,54 @@ impl Mechanics {
     ) -> Option<u32> {
         let nv = positions.len();
         self.own.resize(3 * nv, 0.0);
-        let counts: Vec<usize> = self.blocks.iter().map(|b| 3 * b.n).collect();
-        let rhs = split_lengths(&mut self.own, counts.into_iter());
+        let nf = self.blocks.len();
+        let mut rest = self.own.as_mut_slice();
         let (start, forces, noise, mask) = (&self.start, &self.forces, &self.noise, &self.mask);
-        let jobs: Vec<_> = self
+        let jobs = self
             .blocks
             .iter_mut()
-            .zip(rhs)
             .zip(&self.refactor)
             .enumerate()
-            .filter(|(_, (_, &todo))| todo)
-            .map(|(fi, (job, _))| (fi, job))
-            .collect();
-        let results: Vec<Option<u32>> = run_par(pool, jobs, |(fi, (blk, rhs))| {
-            let (f0, n) = (blk.first, blk.n);
-            let x = &start[f0..f0 + n];
-            let m = &mut blk.matrix;
-            m.reset(3 * n, HALF_BANDWIDTH);
-            for i in 0..3 * n {
-                m.add(i, i, blk.gamma / c.dt);
-            }
-            bending::add_stiffness(n, blk.b, c.rigidity, m);
-            axial::add_stiffness(x, blk.ka, m);
-            for i in 0..n {
-                let v = f0 + i;
-                let mut f = forces[v];
-                if let (Some(w), true) = (&c.walls, mask[v] != 0) {
-                    w.add_linearised(i, mask[v], &positions[v], &start[v], &mut f, m);
+            .map(|(fi, (blk, &todo))| {
+                let rhs = take_front(&mut rest, 3 * blk.n);
+                (fi, blk, rhs, todo)
+            })
+            .filter(|job| job.3);
+        let mut bad = None;
+        run_jobs(
+            pool,
+            nf,
+            jobs,
+            |(fi, blk, rhs, _)| {
+                let (f0, n) = (blk.first, blk.n);
+                let x = &start[f0..f0 + n];
+                let m = &mut blk.matrix;
+                m.reset(3 * n, HALF_BANDWIDTH);
+                for i in 0..3 * n {
+                    m.add(i, i, blk.gamma / c.dt);
                 }
-                rhs[3 * i] = f.x + noise[3 * v];
-                rhs[3 * i + 1] = f.y + noise[3 * v + 1];
-                rhs[3 * i + 2] = f.z + noise[3 * v + 2];
-            }
-            for i in 0..3 * blk.fixed {
-                m.pin(i);
-                rhs[i] = 0.0;
-            }
-            blk.factor.clone_from(&blk.matrix);
-            blk.factor.factorize().is_err().then_some(fi as u32)
-        });
-        results.into_iter().flatten().next()
+                bending::add_stiffness(n, blk.b, c.rigidity, m);
+                axial::add_stiffness(x, blk.ka, m);
+                for i in 0..n {
+                    let v = f0 + i;
+                    let mut f = forces[v];
+                    if let (Some(w), true) = (&c.walls, mask[v] != 0) {
+                        w.add_linearised(i, mask[v], &positions[v], &start[v], &mut f, m);
+                    }
+                    rhs[3 * i] = f.x + noise[3 * v];
+                    rhs[3 * i + 1] = f.y + noise[3 * v + 1];
+                    rhs[3 * i + 2] = f.z + noise[3 * v + 2];
+                }
+                for i in 0..3 * blk.fixed {
+                    m.pin(i);
+                    rhs[i] = 0.0;
+                }
+                blk.factor.clone_from(&blk.matrix);
+                blk.factor.factorize().is_err().then_some(fi as u32)
+            },
+            |r| bad = bad.or(r),
+        );
+        bad
     }
 }
 
