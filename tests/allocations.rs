@@ -53,16 +53,30 @@ fn simulation(file: &str, sets: &[&str]) -> Simulation {
     Simulation::new(scene)
 }
 
-/// Steps `warmup` times, then takes one step twice from the same state; returns the
+/// Steps `warmup` times, then on until a step satisfies `wanted` (given the filament counts
+/// before and after it), and takes that step again from the same state; returns the
 /// allocations of the second attempt, after checking it repeated the first bit for bit.
-fn allocations_of_repeated_step(sim: &mut Simulation, warmup: usize) -> u64 {
+fn allocations_of_repeated_step(
+    sim: &mut Simulation,
+    warmup: usize,
+    wanted: impl Fn(usize, usize) -> bool,
+) -> u64 {
     for _ in 0..warmup {
         sim.step().unwrap();
     }
-    let before = sim.world.clone();
-    sim.step().unwrap();
+    let mut before = sim.world.clone();
+    for _ in 0..10_000 {
+        before.clone_from(&sim.world);
+        sim.step().unwrap();
+        if wanted(before.filaments.len(), sim.world.filaments.len()) {
+            break;
+        }
+    }
+    assert!(wanted(before.filaments.len(), sim.world.filaments.len()));
     let first = sim.world.positions.clone();
-    sim.world = before;
+    // into the storage the first attempt grew (an assignment would bring the clone's
+    // exact-size vectors)
+    sim.world.clone_from(&before);
     let start = allocations();
     sim.step().unwrap();
     let made = allocations() - start;
@@ -76,7 +90,7 @@ fn allocations_of_repeated_step(sim: &mut Simulation, warmup: usize) -> u64 {
 #[test]
 fn a_steric_step_with_contact_iterations_allocates_nothing_once_grown() {
     let mut sim = simulation("scenes/bench_N1000.toml", &[]);
-    let made = allocations_of_repeated_step(&mut sim, 5);
+    let made = allocations_of_repeated_step(&mut sim, 5, |_, _| true);
     assert!(
         sim.counters().solves > 6 * 2,
         "contact re-solves were exercised"
@@ -93,14 +107,15 @@ fn a_single_solve_step_allocates_nothing_once_grown() {
             "solver.brownian_tolerance=0.05",
         ],
     );
-    assert_eq!(allocations_of_repeated_step(&mut sim, 5), 0);
+    assert_eq!(allocations_of_repeated_step(&mut sim, 5, |_, _| true), 0);
 }
 
 #[test]
-fn a_network_step_allocates_nothing_once_grown() {
-    // the reference scene after 0.25 s: growth, nucleators, branches, steric contacts, lid
+fn a_network_step_that_branches_allocates_nothing_once_grown() {
+    // the reference scene after 0.25 s, at a step that nucleates a daughter: growth,
+    // nucleators, branches, steric contacts, lid
     let mut sim = simulation("scenes/piston.toml", &[]);
-    let made = allocations_of_repeated_step(&mut sim, 500);
+    let made = allocations_of_repeated_step(&mut sim, 500, |before, after| after > before);
     assert!(sim.world.filaments.len() > 20, "branches have formed");
     assert_eq!(
         made, 0,

@@ -236,3 +236,36 @@ fn parallel_jobs_are_bit_identical_to_one_thread() {
         }
     }
 }
+
+/// The contact-space solve on two threads (used from 1024 coupling columns on: the two halves
+/// of the piston and then their interface, module `engine::mechanics::team`) gives the same
+/// bits as on one: the bench scene of 1000 filaments, with its contact re-solves, 6 steps.
+#[test]
+fn two_thread_contact_space_solve_is_bit_identical_to_one_thread() {
+    let file = format!("{}/scenes/bench_N1000.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&file).unwrap();
+    let digests: Vec<u64> = [1, 2]
+        .into_iter()
+        .map(|threads| {
+            let (scene, _) =
+                Scene::from_toml_with_overrides(&text, &file, &[format!("run.threads={threads}")])
+                    .unwrap();
+            let mut sim = actinet::engine::Simulation::new(scene);
+            for _ in 0..6 {
+                sim.step().unwrap();
+            }
+            let c = sim.counters();
+            assert!(
+                c.active_couplings / c.steps >= 1024,
+                "must exercise the two-thread solve: {} couplings per step",
+                c.active_couplings / c.steps
+            );
+            assert!(c.solves > c.steps, "must exercise contact re-solves");
+            sim.world.digest()
+        })
+        .collect();
+    assert_eq!(
+        digests[0], digests[1],
+        "threads = 2 differs from threads = 1"
+    );
+}

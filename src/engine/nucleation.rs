@@ -36,6 +36,8 @@ pub struct BottomSegments {
     starts: Vec<u32>,
     items: Vec<(u32, u32)>,
     scratch: Vec<(u32, (u32, u32))>,
+    /// Daughters `step` nucleates (mother index, arclength, azimuth), kept to reuse storage.
+    daughters: Vec<(usize, f64, f64)>,
 }
 
 impl BottomSegments {
@@ -135,7 +137,8 @@ pub fn step(world: &mut World, scene: &Scene, time: f64, bottom: &mut BottomSegm
     if any_free && np.binding_rate > 0.0 {
         bottom.build(world, np.binding_range, radius);
     }
-    let mut daughters = Vec::new();
+    let mut daughters = std::mem::take(&mut bottom.daughters);
+    daughters.clear();
     let mut nucleators = std::mem::take(&mut world.nucleators);
     for n in &mut nucleators {
         match n.state {
@@ -188,9 +191,10 @@ pub fn step(world: &mut World, scene: &Scene, time: f64, bottom: &mut BottomSegm
         }
     }
     world.nucleators = nucleators;
-    for (mi, arclength, phi) in daughters {
+    for &(mi, arclength, phi) in &daughters {
         add_daughter(world, scene, np, mi, arclength, phi, time);
     }
+    bottom.daughters = daughters;
     create_nucleators(world, scene, np, radius);
     true
 }

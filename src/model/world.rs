@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// Complete simulation state (what a checkpoint stores).
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize)]
 pub struct World {
     /// Steps taken.
     pub step: u64,
@@ -23,6 +23,35 @@ pub struct World {
     pub next_nucleator_id: u64,
     /// The nucleator-creation stream.
     pub creation_rng: Option<rand_chacha::ChaCha8Rng>,
+}
+
+impl Clone for World {
+    fn clone(&self) -> Self {
+        let mut w = World {
+            step: 0,
+            positions: Vec::new(),
+            filaments: Vec::new(),
+            next_filament_id: 0,
+            lid_height: None,
+            nucleators: Vec::new(),
+            next_nucleator_id: 0,
+            creation_rng: None,
+        };
+        w.clone_from(self);
+        w
+    }
+
+    /// Copies field by field into the existing storage (no allocation where it suffices).
+    fn clone_from(&mut self, source: &Self) {
+        self.step = source.step;
+        self.positions.clone_from(&source.positions);
+        self.filaments.clone_from(&source.filaments);
+        self.next_filament_id = source.next_filament_id;
+        self.lid_height = source.lid_height;
+        self.nucleators.clone_from(&source.nucleators);
+        self.next_nucleator_id = source.next_nucleator_id;
+        self.creation_rng.clone_from(&source.creation_rng);
+    }
 }
 
 impl World {

@@ -16,10 +16,19 @@
 //! parallel columns; each block is applied exactly).
 //! The residual of the full system after any iterate μ is b − A·Δx = −G·K·r_S (r_S the
 //! residual of S), so the iteration stops on the full system's own criteria.
+//!
+//! For threads, the filaments are cut into two sides at the median x of their ends, and the
+//! columns ordered in three classes: those within side 0, those within side 1, and the
+//! interface (a filament of each side). The two sides' columns share no filament, so S does
+//! not couple them: their rows of every product and their groups of every sweep are
+//! independent and run at once, and the interface (about a tenth of the columns) follows.
+//! The order is fixed by the positions, not by the threads, so the arithmetic is the same on
+//! one thread or two.
 
+use super::team::{self, Criterion, Split};
 use super::{run_jobs, split_lengths, Block};
 use crate::engine::coupling::{Coupling, CouplingKind};
-use crate::solver::cg::{self, CgInfo, CgWorkspace};
+use crate::solver::cg::CgInfo;
 use nalgebra::Vector3;
 
 /// One column of G.
@@ -95,15 +104,16 @@ pub(super) struct ContactSpace {
     terms: Vec<(u32, Vector3<f64>)>,
     /// Position of a vertex in `touched` while indexing (u32::MAX otherwise).
     vertex_position: Vec<u32>,
-    cg: CgWorkspace,
+    team: team::Workspace,
     /// Scratch, kept to reuse its storage: fill cursors of `index`, the dense inverse and
-    /// unit vector of `factor_groups`, the backward sweep's sums and products of `solve`.
+    /// unit vector of `factor_groups`.
     fill: Vec<u32>,
     inverse: Vec<f64>,
     unit: Vec<f64>,
-    sweep_t: Vec<f64>,
-    sweep_later: Vec<f64>,
-    sweep_spill: Vec<f64>,
+    /// The columns are ordered in three classes (module doc): those coupling only filaments
+    /// of side 0, only of side 1, and the interface. Columns and groups of the first two.
+    half_columns: [usize; 2],
+    half_groups: [usize; 2],
 }
 
 /// How the solve of S stops: the full system's residual against these bounds.
@@ -130,8 +140,12 @@ impl ContactSpace {
         self.columns.len()
     }
 
-    /// Lists the columns of the active couplings and indexes them by filament.
-    pub(super) fn index(&mut self, couplings: &[Coupling], filaments: usize, vertices: usize) {
+    /// Lists the columns of the active couplings, ordered by class (the side, 0 or 1, shared
+    /// by both filaments of a column, or the interface), and indexes them by filament.
+    /// `side` gives each filament's side; it must not change within a step (re-solves reuse
+    /// the products of untouched filaments, whose columns must keep their relative order).
+    pub(super) fn index(&mut self, couplings: &[Coupling], side: &[u8], vertices: usize) {
+        let filaments = side.len();
         // couplings that joined since the start of the step have no force yet
         self.coupling_mu.resize(couplings.len(), [0.0; 3]);
         self.columns.clear();
@@ -166,15 +180,27 @@ impl ContactSpace {
         for f in 0..filaments {
             self.slot_start[f + 1] += self.slot_start[f];
         }
-        // the columns of one pair of filaments are consecutive, in coupling order (the key is
-        // unique, so the unstable sort, which needs no buffer, is deterministic): they form one
-        // block of the preconditioner
+        // by class, then the columns of one pair of filaments consecutive, in coupling order
+        // (the key is unique, so the unstable sort, which needs no buffer, is deterministic):
+        // they form one block of the preconditioner
+        let class = |c: &Column| match c.filaments.map(|f| side[f as usize]) {
+            [a, b] if a == b => a,
+            _ => 2,
+        };
         self.columns
-            .sort_unstable_by_key(|c| (c.filaments, c.coupling, c.axis));
+            .sort_unstable_by_key(|c| (class(c), c.filaments, c.coupling, c.axis));
         self.group_start.clear();
+        self.half_columns = [0; 2];
+        self.half_groups = [0; 2];
         for (c, col) in self.columns.iter().enumerate() {
-            if c == 0 || self.columns[c - 1].filaments != col.filaments {
+            let k = class(col) as usize;
+            let first = c == 0 || self.columns[c - 1].filaments != col.filaments;
+            if first {
                 self.group_start.push(c as u32);
+            }
+            if k < 2 {
+                self.half_columns[k] += 1;
+                self.half_groups[k] += first as usize;
             }
         }
         self.group_start.push(self.columns.len() as u32);
@@ -478,104 +504,66 @@ impl ContactSpace {
         }
     }
 
-    /// Solves S·μ = rhs from the warm start, stopping on the full system's residual.
-    pub(super) fn solve(&mut self, stop: Stop<'_>) -> CgInfo {
-        let (rs, rc, rv) = (&self.row_start, &self.row_column, &self.row_value);
-        let apply = |p: &[f64], y: &mut [f64]| {
-            y.fill(0.0);
-            for c in 0..p.len() {
-                let (a, b) = (rs[c] as usize, rs[c + 1] as usize);
-                // the last entry is the diagonal
-                let (cols, vals) = (&rc[a..b - 1], &rv[a..b - 1]);
-                let pc = p[c];
-                let mut acc = rv[b - 1] * pc;
-                for (&d, &v) in cols.iter().zip(vals) {
-                    acc += v * p[d as usize];
-                    y[d as usize] += v * pc;
-                }
-                y[c] += acc;
-            }
+    /// Solves S·μ = rhs from the warm start, stopping on the full system's residual; on two
+    /// threads when `pool` has them and there are enough columns (module `team`: the same
+    /// arithmetic as on one).
+    pub(super) fn solve(&mut self, stop: Stop<'_>, pool: Option<&rayon::ThreadPool>) -> CgInfo {
+        let split = Split {
+            lower: Lower {
+                start: &self.row_start,
+                column: &self.row_column,
+                value: &self.row_value,
+                groups: &self.group_start,
+                offsets: &self.group_offset,
+                inverses: &self.group_factor,
+            },
+            half_columns: self.half_columns,
+            half_groups: self.half_groups,
         };
-        let (groups, offsets, factors) =
-            (&self.group_start, &self.group_offset, &self.group_factor);
-        // symmetric block Gauss–Seidel over the groups: M = (D + L)·D⁻¹·(D + Lᵀ), D the
-        // groups' diagonal blocks (solved by their Cholesky factors), in column order
-        let (t, later, spill) = (
-            &mut self.sweep_t,
-            &mut self.sweep_later,
-            &mut self.sweep_spill,
-        );
-        let precondition = |r: &[f64], z: &mut [f64]| {
-            for g in 0..groups.len() - 1 {
-                let (a, b) = (groups[g] as usize, groups[g + 1] as usize);
-                for c in a..b {
-                    let (ra, rb) = (rs[c] as usize, rs[c + 1] as usize);
-                    let mut s = r[c];
-                    for (&d, &v) in rc[ra..rb].iter().zip(&rv[ra..rb]) {
-                        if d as usize >= a {
-                            break;
-                        }
-                        s -= v * z[d as usize];
-                    }
-                    z[c] = s;
-                }
-                apply_inverse(&factors[offsets[g]..], &mut z[a..b], spill);
-            }
-            // backward, (D + Lᵀ)·z = D·y: once a group's z is final, its rows' entries below
-            // the group carry it to the earlier groups' sums
-            later.clear();
-            later.resize(r.len(), 0.0);
-            for g in (0..groups.len() - 1).rev() {
-                let (a, b) = (groups[g] as usize, groups[g + 1] as usize);
-                t.clear();
-                t.extend_from_slice(&later[a..b]);
-                apply_inverse(&factors[offsets[g]..], t, spill);
-                for (zc, tc) in z[a..b].iter_mut().zip(t.iter()) {
-                    *zc -= tc;
-                }
-                for c in a..b {
-                    let (ra, rb) = (rs[c] as usize, rs[c + 1] as usize);
-                    let zc = z[c];
-                    for (&d, &v) in rc[ra..rb].iter().zip(&rv[ra..rb]) {
-                        if d as usize >= a {
-                            break;
-                        }
-                        later[d as usize] += v * zc;
-                    }
-                }
-            }
+        let threads = match pool {
+            Some(p) if self.columns.len() >= MIN_PARALLEL_COLUMNS => p.current_num_threads().min(2),
+            _ => 1,
         };
         let (touched, term_start, terms) = (&self.touched, &self.term_start, &self.terms);
-        // the full system's residual −G·K·r, gathered per touched vertex
-        let measure = |r: &[f64]| {
+        // the full system's residual −G·K·r gathered per touched vertex, over half h of them:
+        // its squared norm and whether every coordinate is within the Brownian bound
+        let measure = |h: usize, r: &[f64]| {
+            let half = touched.len() / 2;
+            let range = [0..half, half..touched.len()][h].clone();
             let mut sum = 0.0;
-            let mut small = stop.bound > 0.0;
-            for (i, &v) in touched.iter().enumerate() {
-                let range = term_start[i] as usize..term_start[i + 1] as usize;
-                let e: Vector3<f64> = terms[range]
+            let mut within = stop.bound > 0.0;
+            for i in range {
+                let e: Vector3<f64> = terms[term_start[i] as usize..term_start[i + 1] as usize]
                     .iter()
                     .fold(Vector3::zeros(), |e, (c, kg)| e - kg * r[*c as usize]);
                 sum += e.norm_squared();
-                if small {
-                    let m = stop.mobility[3 * v as usize];
-                    small = e.iter().all(|x| (x * m).abs() <= stop.bound);
+                if within {
+                    let m = stop.mobility[3 * touched[i] as usize];
+                    within = e.iter().all(|x| (x * m).abs() <= stop.bound);
                 }
             }
+            (sum, within)
+        };
+        let judge = |sum: f64, within: bool| {
             let rel = if stop.rhs_norm > 0.0 {
                 sum.sqrt() / stop.rhs_norm
             } else {
                 0.0
             };
-            (rel, rel <= stop.tolerance || small)
+            (rel, rel <= stop.tolerance || within)
         };
-        let info = cg::solve_measured(
-            stop.max_iterations,
+        let criterion = Criterion {
+            measure,
+            judge,
+            max_iterations: stop.max_iterations,
+        };
+        let info = team::solve(
+            split,
             &self.rhs,
             &mut self.mu,
-            &mut self.cg,
-            apply,
-            precondition,
-            measure,
+            &mut self.team,
+            &criterion,
+            threads,
         );
         for (col, &mu) in self.columns.iter().zip(&self.mu) {
             self.coupling_mu[col.coupling as usize][col.axis as usize] = mu;
@@ -616,6 +604,120 @@ impl ContactSpace {
             },
             |()| {},
         );
+    }
+}
+
+/// Fewer columns than this solve on the calling thread (a second thread would cost more to
+/// start and meet than it saves).
+const MIN_PARALLEL_COLUMNS: usize = 1024;
+
+/// The lower triangle of S (CSR; row c holds the columns d ≤ c ascending, the diagonal last)
+/// and the preconditioner's groups with the inverses of their diagonal blocks. Each operation
+/// works on a range of rows or groups and on slices of the vectors that start at column
+/// `base`: the rows of one half only reach columns of that half.
+#[derive(Clone, Copy)]
+pub(super) struct Lower<'a> {
+    start: &'a [u32],
+    column: &'a [u32],
+    value: &'a [f64],
+    groups: &'a [u32],
+    offsets: &'a [usize],
+    inverses: &'a [f64],
+}
+
+impl Lower<'_> {
+    /// Rows (columns of G).
+    pub(super) fn rows(&self) -> usize {
+        self.start.len() - 1
+    }
+
+    /// Groups of the preconditioner.
+    pub(super) fn groups(&self) -> usize {
+        self.groups.len() - 1
+    }
+
+    /// y += S·p over the rows in `rows` (both triangles' entries of those rows).
+    pub(super) fn multiply_rows(
+        &self,
+        rows: std::ops::Range<usize>,
+        p: &[f64],
+        y: &mut [f64],
+        base: usize,
+    ) {
+        for c in rows {
+            let (a, b) = (self.start[c] as usize, self.start[c + 1] as usize);
+            let (cols, vals) = (&self.column[a..b - 1], &self.value[a..b - 1]);
+            let pc = p[c];
+            let mut acc = self.value[b - 1] * pc;
+            for (&d, &v) in cols.iter().zip(vals) {
+                acc += v * p[d as usize];
+                y[d as usize - base] += v * pc;
+            }
+            y[c - base] += acc;
+        }
+    }
+
+    /// Forward sweep (D + L)·z = r over the groups in `groups`, given z of the earlier ones.
+    pub(super) fn forward(
+        &self,
+        groups: std::ops::Range<usize>,
+        r: &[f64],
+        z: &mut [f64],
+        base: usize,
+        spill: &mut Vec<f64>,
+    ) {
+        for g in groups {
+            let (a, b) = (self.groups[g] as usize, self.groups[g + 1] as usize);
+            for c in a..b {
+                let (ra, rb) = (self.start[c] as usize, self.start[c + 1] as usize);
+                let mut s = r[c];
+                for (&d, &v) in self.column[ra..rb].iter().zip(&self.value[ra..rb]) {
+                    if d as usize >= a {
+                        break;
+                    }
+                    s -= v * z[d as usize - base];
+                }
+                z[c - base] = s;
+            }
+            apply_inverse(
+                &self.inverses[self.offsets[g]..],
+                &mut z[a - base..b - base],
+                spill,
+            );
+        }
+    }
+
+    /// Backward sweep (D + Lᵀ)·z = D·y over the groups in `groups`, last first: once a
+    /// group's z is final, its rows' entries below the group carry it into `later`, the sums
+    /// of the earlier groups.
+    pub(super) fn backward(
+        &self,
+        groups: std::ops::Range<usize>,
+        z: &mut [f64],
+        later: &mut [f64],
+        base: usize,
+        t: &mut Vec<f64>,
+        spill: &mut Vec<f64>,
+    ) {
+        for g in groups.rev() {
+            let (a, b) = (self.groups[g] as usize, self.groups[g + 1] as usize);
+            t.clear();
+            t.extend_from_slice(&later[a - base..b - base]);
+            apply_inverse(&self.inverses[self.offsets[g]..], t, spill);
+            for (zc, tc) in z[a - base..b - base].iter_mut().zip(t.iter()) {
+                *zc -= tc;
+            }
+            for c in a..b {
+                let (ra, rb) = (self.start[c] as usize, self.start[c + 1] as usize);
+                let zc = z[c - base];
+                for (&d, &v) in self.column[ra..rb].iter().zip(&self.value[ra..rb]) {
+                    if d as usize >= a {
+                        break;
+                    }
+                    later[d as usize - base] += v * zc;
+                }
+            }
+        }
     }
 }
 

@@ -15,6 +15,7 @@
 //! iteration is monotone and cannot chatter.
 
 mod dual;
+mod team;
 
 use super::coupling::{Candidate, Coupling};
 use crate::model::Filament;
@@ -136,6 +137,10 @@ pub struct Mechanics {
     dirty: Vec<bool>,
     /// Filaments of the couplings re-linearised in the last solve.
     relinearized: Vec<u32>,
+    /// Per filament, its side of the median x of the filaments' ends at the start of the step
+    /// (the contact-space solve orders its columns by it), and the scratch that finds it.
+    side: Vec<u8>,
+    side_key: Vec<f64>,
     /// dt/γ_v per coordinate (µm/pN): turns a force residual into a displacement.
     mobility: Vec<f64>,
     /// `brownian_tolerance` × the smallest Brownian displacement of the step (µm); 0 = none.
@@ -364,6 +369,7 @@ impl Mechanics {
             flags.resize(nf, true);
         }
         self.contact_space.begin_step(couplings.len());
+        self.assign_sides();
         for solve in 0..iterations {
             out.solves = solve + 1;
             let last = solve + 1 == iterations;
@@ -372,7 +378,7 @@ impl Mechanics {
                 return out;
             }
             let space = &mut self.contact_space;
-            space.index(couplings, self.blocks.len(), nv);
+            space.index(couplings, &self.side, nv);
             self.rhs.clone_from(&self.own);
             space.add_column_forces(couplings, &mut self.rhs);
             space.filament_products(&self.blocks, couplings, &self.own, &self.dirty, pool);
@@ -391,7 +397,7 @@ impl Mechanics {
                     bound: self.brownian_bound,
                     max_iterations: c.cg.max_iterations,
                 };
-                let info = space.solve(stop);
+                let info = space.solve(stop, pool);
                 out.cg_iterations += info.iterations;
                 out.cg_residual = info.relative_residual;
                 if !info.converged {
@@ -520,6 +526,22 @@ impl Mechanics {
             }
         }
         out
+    }
+
+    /// Puts each filament on side 0 or 1 of the median of x₀ + x_last over the filaments
+    /// (start of the step), for the contact-space solve's two halves.
+    fn assign_sides(&mut self) {
+        let key = |blk: &Block| self.start[blk.first].x + self.start[blk.first + blk.n - 1].x;
+        self.side_key.clear();
+        self.side_key.extend(self.blocks.iter().map(key));
+        self.side.clear();
+        if self.side_key.is_empty() {
+            return;
+        }
+        let mid = self.side_key.len() / 2;
+        let (_, &mut median, _) = self.side_key.select_nth_unstable_by(mid, f64::total_cmp);
+        self.side
+            .extend(self.blocks.iter().map(|blk| (key(blk) >= median) as u8));
     }
 
     /// Flags, for the next solve, the filaments whose block (a wall contact, whose
