@@ -237,9 +237,9 @@ fn parallel_jobs_are_bit_identical_to_one_thread() {
     }
 }
 
-/// The contact-space solve on two threads (used from 1024 coupling columns on: the two halves
+/// The contact-space solve on two threads (used from 6144 coupling columns on: the two halves
 /// of the piston and then their interface, module `engine::mechanics::team`) gives the same
-/// bits as on one: the bench scene of 1000 filaments, with its contact re-solves, 6 steps.
+/// bits as on one: the bench scene with 2000 filaments, with a contact re-solve, 4 steps.
 #[test]
 fn two_thread_contact_space_solve_is_bit_identical_to_one_thread() {
     let file = format!("{}/scenes/bench_N1000.toml", env!("CARGO_MANIFEST_DIR"));
@@ -247,16 +247,19 @@ fn two_thread_contact_space_solve_is_bit_identical_to_one_thread() {
     let digests: Vec<u64> = [1, 2]
         .into_iter()
         .map(|threads| {
-            let (scene, _) =
-                Scene::from_toml_with_overrides(&text, &file, &[format!("run.threads={threads}")])
-                    .unwrap();
+            let sets = [
+                format!("run.threads={threads}"),
+                "filament.initial_count=2000".into(),
+                "solver.contact_iterations=2".into(),
+            ];
+            let (scene, _) = Scene::from_toml_with_overrides(&text, &file, &sets).unwrap();
             let mut sim = actinet::engine::Simulation::new(scene);
-            for _ in 0..6 {
+            for _ in 0..4 {
                 sim.step().unwrap();
             }
             let c = sim.counters();
             assert!(
-                c.active_couplings / c.steps >= 1024,
+                c.active_couplings / c.steps >= 6144,
                 "must exercise the two-thread solve: {} couplings per step",
                 c.active_couplings / c.steps
             );

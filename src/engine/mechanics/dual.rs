@@ -520,10 +520,7 @@ impl ContactSpace {
             half_columns: self.half_columns,
             half_groups: self.half_groups,
         };
-        let threads = match pool {
-            Some(p) if self.columns.len() >= MIN_PARALLEL_COLUMNS => p.current_num_threads().min(2),
-            _ => 1,
-        };
+        let pool = pool.filter(|_| self.columns.len() >= MIN_PARALLEL_COLUMNS);
         let (touched, term_start, terms) = (&self.touched, &self.term_start, &self.terms);
         // the full system's residual −G·K·r gathered per touched vertex, over half h of them:
         // its squared norm and whether every coordinate is within the Brownian bound
@@ -563,7 +560,7 @@ impl ContactSpace {
             &mut self.mu,
             &mut self.team,
             &criterion,
-            threads,
+            pool,
         );
         for (col, &mu) in self.columns.iter().zip(&self.mu) {
             self.coupling_mu[col.coupling as usize][col.axis as usize] = mu;
@@ -607,9 +604,10 @@ impl ContactSpace {
     }
 }
 
-/// Fewer columns than this solve on the calling thread (a second thread would cost more to
-/// start and meet than it saves).
-const MIN_PARALLEL_COLUMNS: usize = 1024;
+/// Fewer columns than this solve on the calling thread: below it the second thread loses more
+/// to the cache lines the two cores exchange than it gains (measured on this project's
+/// machine: 0.7–0.9× at 4 900 columns, 1.1–1.45× from 6 500 on; BENCHMARKS.md).
+const MIN_PARALLEL_COLUMNS: usize = 6144;
 
 /// The lower triangle of S (CSR; row c holds the columns d ≤ c ascending, the diagonal last)
 /// and the preconditioner's groups with the inverses of their diagonal blocks. Each operation

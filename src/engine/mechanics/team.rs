@@ -6,8 +6,10 @@
 //! per thread, or one after the other) and then the interface (on the first thread), and
 //! every dot product is the sum of the two halves' partial sums, added in that order. One
 //! thread runs exactly the operations of two in the same order, so the iterates are
-//! bit-identical whatever the thread count. The threads meet at spinning barriers between
-//! phases (a phase lasts tens of microseconds; waking a sleeping thread would cost more).
+//! bit-identical whatever the thread count. Each member updates and sums the entries of the
+//! vectors it computes (the first, its interior and the interface), so that few cache lines
+//! travel between the cores. The threads meet at spinning barriers between phases (a phase
+//! lasts tens of microseconds; waking a sleeping thread would cost more).
 
 use super::dual::Lower;
 use crate::solver::cg::CgInfo;
@@ -39,10 +41,14 @@ impl Split<'_> {
         [0..g0, g0..g0 + g1, g0 + g1..self.lower.groups()][h].clone()
     }
 
-    /// Half `h` of the vector, for the dot products and updates.
-    fn vector_half(&self, h: usize) -> Range<usize> {
-        let n = self.columns();
-        [0..n / 2, n / 2..n][h].clone()
+    /// The entries of the vectors member `h` updates and sums: those of its class of columns,
+    /// and for the first member also the interface's (which it computes).
+    fn owned(&self, h: usize) -> [Range<usize>; 2] {
+        let [n0, n1] = self.half_columns;
+        match h {
+            0 => [0..n0, n0 + n1..self.columns()],
+            _ => [n0..n0 + n1, 0..0],
+        }
     }
 }
 
@@ -69,14 +75,14 @@ pub(super) struct Criterion<M, J> {
 }
 
 /// Solves S·x = b from the warm start x with the symmetric block Gauss–Seidel preconditioner,
-/// on `threads` (1 or 2) threads.
+/// on two workers of `pool` (which must have at least two), or on the calling thread.
 pub(super) fn solve<M, J>(
     split: Split<'_>,
     b: &[f64],
     x: &mut [f64],
     ws: &mut Workspace,
     stop: &Criterion<M, J>,
-    threads: usize,
+    pool: Option<&rayon::ThreadPool>,
 ) -> CgInfo
 where
     M: Fn(usize, &[f64]) -> (f64, bool) + Sync,
@@ -109,33 +115,27 @@ where
         spill: [Shared::of_vec(s0), Shared::of_vec(s1)],
     };
     let sums = Sums::default();
-    if threads < 2 {
+    let Some(pool) = pool.filter(|p| p.current_num_threads() >= 2) else {
         let team = Team {
             barrier: None,
             me: 0,
         };
         return iterate(&team, split, b, &shared, &sums, stop);
-    }
+    };
+    // the two members run on the pool's workers (the caller waits): a worker that has just
+    // finished the per-filament jobs is still awake to take the second member, and no third
+    // thread competes for the cores
     let barrier = SpinBarrier::default();
-    std::thread::scope(|scope| {
-        let other = scope.spawn(|| {
-            let team = Team {
-                barrier: Some(&barrier),
-                me: 1,
-            };
-            iterate(&team, split, b, &shared, &sums, stop)
-        });
+    let member = |me: usize| {
         let team = Team {
             barrier: Some(&barrier),
-            me: 0,
+            me,
         };
-        let info = iterate(&team, split, b, &shared, &sums, stop);
-        let theirs = other
-            .join()
-            .expect("the second thread of the solve panicked");
-        debug_assert_eq!(info.iterations, theirs.iterations);
-        info
-    })
+        iterate(&team, split, b, &shared, &sums, stop)
+    };
+    let (info, theirs) = pool.install(|| rayon::join(|| member(0), || member(1)));
+    debug_assert_eq!(info.iterations, theirs.iterations);
+    info
 }
 
 /// The shared vectors of one solve.
@@ -248,12 +248,14 @@ where
     };
     let dot = |a: Shared<'_>, c: Shared<'_>, slots: &[AtomicU64; 2]| {
         team.halves(|h| unsafe {
-            let range = split.vector_half(h);
-            let s: f64 = a.read()[range.clone()]
-                .iter()
-                .zip(&c.read()[range])
-                .map(|(x, y)| x * y)
-                .sum();
+            let mut s = 0.0;
+            for range in split.owned(h) {
+                s += a.read()[range.clone()]
+                    .iter()
+                    .zip(&c.read()[range])
+                    .map(|(x, y)| x * y)
+                    .sum::<f64>();
+            }
             put(&slots[h], s);
         });
         total(slots)
@@ -261,10 +263,11 @@ where
 
     apply(v.x, v.q);
     team.halves(|h| unsafe {
-        let range = split.vector_half(h);
-        let q = &v.q.read()[range.clone()];
-        for ((r, &bi), &qi) in v.r.write(range.clone()).iter_mut().zip(&b[range]).zip(q) {
-            *r = bi - qi;
+        for range in split.owned(h) {
+            let q = &v.q.read()[range.clone()];
+            for ((r, &bi), &qi) in v.r.write(range.clone()).iter_mut().zip(&b[range]).zip(q) {
+                *r = bi - qi;
+            }
         }
     });
     let (mut rel, done) = measure();
@@ -277,8 +280,9 @@ where
     }
     precondition();
     team.halves(|h| unsafe {
-        let range = split.vector_half(h);
-        v.p.write(range.clone()).copy_from_slice(&v.z.read()[range]);
+        for range in split.owned(h) {
+            v.p.write(range.clone()).copy_from_slice(&v.z.read()[range]);
+        }
     });
     let mut rz = dot(v.r, v.z, &sums.rz);
     for it in 1..=stop.max_iterations {
@@ -293,13 +297,14 @@ where
         }
         let alpha = rz / pq;
         team.halves(|h| unsafe {
-            let range = split.vector_half(h);
-            let (p, q) = (&v.p.read()[range.clone()], &v.q.read()[range.clone()]);
-            for (xi, pi) in v.x.write(range.clone()).iter_mut().zip(p) {
-                *xi += alpha * pi;
-            }
-            for (ri, qi) in v.r.write(range).iter_mut().zip(q) {
-                *ri -= alpha * qi;
+            for range in split.owned(h) {
+                let (p, q) = (&v.p.read()[range.clone()], &v.q.read()[range.clone()]);
+                for (xi, pi) in v.x.write(range.clone()).iter_mut().zip(p) {
+                    *xi += alpha * pi;
+                }
+                for (ri, qi) in v.r.write(range).iter_mut().zip(q) {
+                    *ri -= alpha * qi;
+                }
             }
         });
         let (r, done) = measure();
@@ -316,10 +321,11 @@ where
         let beta = rz_new / rz;
         rz = rz_new;
         team.halves(|h| unsafe {
-            let range = split.vector_half(h);
-            let z = &v.z.read()[range.clone()];
-            for (pi, zi) in v.p.write(range).iter_mut().zip(z) {
-                *pi = zi + beta * *pi;
+            for range in split.owned(h) {
+                let z = &v.z.read()[range.clone()];
+                for (pi, zi) in v.p.write(range).iter_mut().zip(z) {
+                    *pi = zi + beta * *pi;
+                }
             }
         });
     }
