@@ -127,6 +127,9 @@ where
     // thread competes for the cores
     let barrier = SpinBarrier::default();
     let member = |me: usize| {
+        // a member that panics (a bug) releases the other from the barrier, which then
+        // panics too, instead of leaving it spinning
+        let _release = PoisonOnPanic(&barrier);
         let team = Team {
             barrier: Some(&barrier),
             me,
@@ -376,6 +379,19 @@ impl Team<'_> {
 struct SpinBarrier {
     arrived: AtomicUsize,
     generation: AtomicUsize,
+    /// A member panicked: waiting would never end.
+    poisoned: std::sync::atomic::AtomicBool,
+}
+
+/// Poisons the barrier when dropped during a panic.
+struct PoisonOnPanic<'a>(&'a SpinBarrier);
+
+impl Drop for PoisonOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.poisoned.store(true, Ordering::Release);
+        }
+    }
 }
 
 impl SpinBarrier {
@@ -391,6 +407,10 @@ impl SpinBarrier {
         }
         let mut spins = 0u32;
         while self.generation.load(Ordering::Acquire) == generation {
+            assert!(
+                !self.poisoned.load(Ordering::Acquire),
+                "the other thread of the contact-space solve panicked"
+            );
             if spins < Self::SPINS_BEFORE_YIELD {
                 spins += 1;
                 std::hint::spin_loop();
@@ -451,5 +471,56 @@ impl<'a> SharedVec<'a> {
     /// SAFETY: only the member doing this half uses it during the phase.
     unsafe fn get(&self) -> &'a mut Vec<f64> {
         unsafe { &mut *self.0 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A member that panics releases the other from the barrier (it panics too) instead of
+    /// leaving it spinning, so the panic reaches the caller.
+    #[test]
+    fn a_panicking_member_does_not_leave_the_other_waiting() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let barrier = SpinBarrier::default();
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            pool.install(|| {
+                rayon::join(
+                    || {
+                        let _release = PoisonOnPanic(&barrier);
+                        barrier.wait();
+                    },
+                    || {
+                        let _release = PoisonOnPanic(&barrier);
+                        panic!("a bug in one member");
+                    },
+                )
+            })
+        }));
+        assert!(result.is_err());
+    }
+
+    /// Two members pass the barrier in step: each sees the other's writes of the last phase.
+    #[test]
+    fn the_barrier_orders_the_phases() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let barrier = SpinBarrier::default();
+        let slots = [AtomicUsize::new(0), AtomicUsize::new(0)];
+        let member = |me: usize| {
+            for phase in 1..=1000 {
+                slots[me].store(phase, Ordering::Relaxed);
+                barrier.wait();
+                assert_eq!(slots[1 - me].load(Ordering::Relaxed), phase);
+                barrier.wait();
+            }
+        };
+        pool.install(|| rayon::join(|| member(0), || member(1)));
     }
 }
