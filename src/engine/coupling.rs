@@ -193,6 +193,8 @@ pub struct ContactSearch {
     segment_local: Vec<u32>,
     /// Per filament: (mother index, mother segment of the junction) for daughters.
     junction: Vec<Option<(u32, u32)>>,
+    /// Per cell layer of the parallel search, what it found (kept to reuse the storage).
+    found: Vec<(Vec<Coupling>, Vec<Candidate>)>,
 }
 
 /// Branch settings of a step.
@@ -336,21 +338,23 @@ impl ContactSearch {
         match pool {
             Some(p) if grid.slabs() > 1 => {
                 use rayon::prelude::*;
-                let found: Vec<(Vec<Coupling>, Vec<Candidate>)> = p.install(|| {
-                    (0..grid.slabs())
-                        .into_par_iter()
-                        .map(|z| {
-                            let (mut o, mut k) = (Vec::new(), Vec::new());
-                            grid.for_each_pair_from_slabs(z..z + 1, |i, j| {
-                                visit(i, j, &mut o, &mut k)
-                            });
-                            (o, k)
+                let slabs = grid.slabs();
+                if self.found.len() < slabs {
+                    self.found.resize_with(slabs, Default::default);
+                }
+                p.install(|| {
+                    self.found[..slabs]
+                        .par_iter_mut()
+                        .enumerate()
+                        .for_each(|(z, (o, k))| {
+                            o.clear();
+                            k.clear();
+                            grid.for_each_pair_from_slabs(z..z + 1, |i, j| visit(i, j, o, k));
                         })
-                        .collect()
                 });
-                for (o, k) in found {
-                    out.extend(o);
-                    candidates.extend(k);
+                for (o, k) in &self.found[..slabs] {
+                    out.extend_from_slice(o);
+                    candidates.extend_from_slice(k);
                 }
             }
             _ => grid.for_each_pair(|i, j| visit(i, j, out, candidates)),
