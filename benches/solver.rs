@@ -57,6 +57,7 @@ fn constants(scene: &Scene, walls: bool) -> StepConstants {
             max_iterations: scene.solver.max_iterations,
         },
         brownian_tolerance: scene.solver.brownian_tolerance,
+        relaxation: scene.solver.relaxation,
     }
 }
 

@@ -156,6 +156,7 @@ impl Simulation {
                 max_iterations: scene.solver.max_iterations,
             },
             brownian_tolerance: scene.solver.brownian_tolerance,
+            relaxation: scene.solver.relaxation,
         };
         let steric = scene.steric.as_ref().map(|st| StericConstants {
             stiffness: st.stiffness,

@@ -147,6 +147,10 @@ pub struct SolverParams {
     /// `tolerance` (no effect at kT = 0).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub brownian_tolerance: Option<f64>,
+    /// Relaxation ω of the symmetric block Gauss–Seidel preconditioner (block SSOR): the
+    /// sweeps scale the other blocks' terms by ω. It changes only how fast a solve reaches its
+    /// tolerance, not the tolerance. 1 = Gauss–Seidel.
+    pub relaxation: f64,
 }
 
 impl Default for SolverParams {
@@ -156,6 +160,7 @@ impl Default for SolverParams {
             max_iterations: 500,
             contact_iterations: 16,
             brownian_tolerance: None,
+            relaxation: 1.0,
         }
     }
 }

@@ -302,6 +302,10 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
     if let Some(b) = sv.brownian_tolerance {
         c.range("solver.brownian_tolerance", b, 0.0, false, 1.0, false, "")?;
     }
+    // block SSOR is a positive-definite preconditioner only for 0 < ω < 2
+    if !(sv.relaxation > 0.0 && sv.relaxation < 2.0) {
+        return Err(c.fail("solver.relaxation", sv.relaxation, "must lie in (0, 2)"));
+    }
     if sv.max_iterations == 0 || sv.max_iterations > 1_000_000 {
         return Err(c.fail(
             "solver.max_iterations",

@@ -507,7 +507,12 @@ impl ContactSpace {
     /// Solves S·μ = rhs from the warm start, stopping on the full system's residual; on two
     /// threads when `pool` has them and there are enough columns (module `team`: the same
     /// arithmetic as on one).
-    pub(super) fn solve(&mut self, stop: Stop<'_>, pool: Option<&rayon::ThreadPool>) -> CgInfo {
+    pub(super) fn solve(
+        &mut self,
+        stop: Stop<'_>,
+        relaxation: f64,
+        pool: Option<&rayon::ThreadPool>,
+    ) -> CgInfo {
         let split = Split {
             lower: Lower {
                 start: &self.row_start,
@@ -516,6 +521,7 @@ impl ContactSpace {
                 groups: &self.group_start,
                 offsets: &self.group_offset,
                 inverses: &self.group_factor,
+                relaxation,
             },
             half_columns: self.half_columns,
             half_groups: self.half_groups,
@@ -621,6 +627,8 @@ pub(super) struct Lower<'a> {
     groups: &'a [u32],
     offsets: &'a [usize],
     inverses: &'a [f64],
+    /// ω: the sweeps scale the other groups' terms by it (block SSOR; 1 = Gauss–Seidel).
+    relaxation: f64,
 }
 
 impl Lower<'_> {
@@ -673,7 +681,7 @@ impl Lower<'_> {
                     if d as usize >= a {
                         break;
                     }
-                    s -= v * z[d as usize - base];
+                    s -= self.relaxation * v * z[d as usize - base];
                 }
                 z[c - base] = s;
             }
@@ -712,7 +720,7 @@ impl Lower<'_> {
                     if d as usize >= a {
                         break;
                     }
-                    later[d as usize - base] += v * zc;
+                    later[d as usize - base] += self.relaxation * v * zc;
                 }
             }
         }

@@ -64,6 +64,8 @@ pub struct StepConstants {
     /// `solver.brownian_tolerance`: also stop a solve when every residual, as a displacement,
     /// is below this fraction of the smallest Brownian displacement.
     pub brownian_tolerance: Option<f64>,
+    /// `solver.relaxation`: ω of the block SSOR preconditioner (1 = Gauss–Seidel).
+    pub relaxation: f64,
 }
 
 /// What the mechanics stage did in one step.
@@ -397,7 +399,7 @@ impl Mechanics {
                     bound: self.brownian_bound,
                     max_iterations: c.cg.max_iterations,
                 };
-                let info = space.solve(stop, pool);
+                let info = space.solve(stop, c.relaxation, pool);
                 out.cg_iterations += info.iterations;
                 out.cg_residual = info.relative_residual;
                 if !info.converged {
