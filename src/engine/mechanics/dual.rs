@@ -707,20 +707,25 @@ impl Lower<'_> {
     ) {
         for g in groups.rev() {
             let (a, b) = (self.groups[g] as usize, self.groups[g + 1] as usize);
-            t.clear();
-            t.extend_from_slice(&later[a - base..b - base]);
-            apply_inverse(&self.inverses[self.offsets[g]..], t, spill);
-            for (zc, tc) in z[a - base..b - base].iter_mut().zip(t.iter()) {
-                *zc -= tc;
+            if b - a == 1 {
+                // a single column (most pairs of filaments touch once): no block product
+                z[a - base] -= later[a - base] * self.inverses[self.offsets[g]];
+            } else {
+                t.clear();
+                t.extend_from_slice(&later[a - base..b - base]);
+                apply_inverse(&self.inverses[self.offsets[g]..], t, spill);
+                for (zc, tc) in z[a - base..b - base].iter_mut().zip(t.iter()) {
+                    *zc -= tc;
+                }
             }
             for c in a..b {
                 let (ra, rb) = (self.start[c] as usize, self.start[c + 1] as usize);
-                let zc = z[c - base];
+                let wz = self.relaxation * z[c - base];
                 for (&d, &v) in self.column[ra..rb].iter().zip(&self.value[ra..rb]) {
                     if d as usize >= a {
                         break;
                     }
-                    later[d as usize - base] += self.relaxation * v * zc;
+                    later[d as usize - base] += v * wz;
                 }
             }
         }
@@ -736,12 +741,21 @@ fn apply_inverse(inv: &[f64], x: &mut [f64], scratch: &mut Vec<f64>) {
         x[0] *= inv[0];
         return;
     }
+    let product = |row: &[f64]| row.iter().zip(x.iter()).map(|(a, b)| a * b).sum::<f64>();
+    // small blocks (nearly all) through the stack, larger ones through `scratch`
+    const SMALL: usize = 8;
+    if m <= SMALL {
+        let mut y = [0.0; SMALL];
+        for (yi, row) in y.iter_mut().zip(inv[..m * m].chunks_exact(m)) {
+            *yi = product(row);
+        }
+        for (xi, yi) in x.iter_mut().zip(y) {
+            *xi = yi;
+        }
+        return;
+    }
     scratch.clear();
-    scratch.extend(
-        inv[..m * m]
-            .chunks_exact(m)
-            .map(|row| row.iter().zip(x.iter()).map(|(a, b)| a * b).sum::<f64>()),
-    );
+    scratch.extend(inv[..m * m].chunks_exact(m).map(product));
     x.copy_from_slice(scratch);
 }
 
