@@ -4,7 +4,7 @@
 //! S's columns come in three classes (module `dual`): the interiors of the two halves, which S
 //! does not couple, then the interface. Every product and sweep does the two interiors (one
 //! per thread, or one after the other) and then the interface (on the first thread), and
-//! every dot product is the sum of the two halves' partial sums, added in that order. One
+//! every dot product is the sum of the two members' partial sums, first plus second. One
 //! thread runs exactly the operations of two in the same order, so the iterates are
 //! bit-identical whatever the thread count. Each member updates and sums the entries of the
 //! vectors it computes (the first, its interior and the interface), so that few cache lines
