@@ -84,6 +84,8 @@ pub(super) struct ContactSpace {
     products: Vec<FilamentProducts>,
     /// The lower triangle of S in CSR (row c: columns d ≤ c, ascending).
     row_start: Vec<u32>,
+    /// Per row, the end of its entries outside its own group (those of the sweeps).
+    row_split: Vec<u32>,
     row_column: Vec<u32>,
     row_value: Vec<f64>,
     /// The preconditioner's blocks: the columns of one pair of filaments (`group_start`, CSR
@@ -446,6 +448,7 @@ impl ContactSpace {
     fn factor_groups(&mut self) {
         self.group_offset.clear();
         self.group_factor.clear();
+        self.row_split.clear();
         for g in 0..self.group_start.len() - 1 {
             let (a, b) = (
                 self.group_start[g] as usize,
@@ -457,6 +460,8 @@ impl ContactSpace {
             self.group_factor.resize(off + m * m, 0.0);
             for c in a..b {
                 let (ra, rb) = (self.row_start[c] as usize, self.row_start[c + 1] as usize);
+                let outside = self.row_column[ra..rb].partition_point(|&d| (d as usize) < a);
+                self.row_split.push((ra + outside) as u32);
                 for (&d, &v) in self.row_column[ra..rb].iter().zip(&self.row_value[ra..rb]) {
                     let d = d as usize;
                     if d >= a && d <= c {
@@ -516,6 +521,7 @@ impl ContactSpace {
         let split = Split {
             lower: Lower {
                 start: &self.row_start,
+                split: &self.row_split,
                 column: &self.row_column,
                 value: &self.row_value,
                 groups: &self.group_start,
@@ -622,6 +628,8 @@ const MIN_PARALLEL_COLUMNS: usize = 6144;
 #[derive(Clone, Copy)]
 pub(super) struct Lower<'a> {
     start: &'a [u32],
+    /// Per row, the end of its entries outside its group.
+    split: &'a [u32],
     column: &'a [u32],
     value: &'a [f64],
     groups: &'a [u32],
@@ -675,12 +683,9 @@ impl Lower<'_> {
         for g in groups {
             let (a, b) = (self.groups[g] as usize, self.groups[g + 1] as usize);
             for c in a..b {
-                let (ra, rb) = (self.start[c] as usize, self.start[c + 1] as usize);
+                let (ra, rs) = (self.start[c] as usize, self.split[c] as usize);
                 let mut s = r[c];
-                for (&d, &v) in self.column[ra..rb].iter().zip(&self.value[ra..rb]) {
-                    if d as usize >= a {
-                        break;
-                    }
+                for (&d, &v) in self.column[ra..rs].iter().zip(&self.value[ra..rs]) {
                     s -= self.relaxation * v * z[d as usize - base];
                 }
                 z[c - base] = s;
@@ -719,12 +724,9 @@ impl Lower<'_> {
                 }
             }
             for c in a..b {
-                let (ra, rb) = (self.start[c] as usize, self.start[c + 1] as usize);
+                let (ra, rs) = (self.start[c] as usize, self.split[c] as usize);
                 let wz = self.relaxation * z[c - base];
-                for (&d, &v) in self.column[ra..rb].iter().zip(&self.value[ra..rb]) {
-                    if d as usize >= a {
-                        break;
-                    }
+                for (&d, &v) in self.column[ra..rs].iter().zip(&self.value[ra..rs]) {
                     later[d as usize - base] += v * wz;
                 }
             }
