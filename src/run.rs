@@ -14,7 +14,7 @@ use std::time::Instant;
 /// How to run (not part of the physics).
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
-    /// Show a progress bar on stderr when it is a terminal.
+    /// Report progress on stderr: a bar when it is a terminal, else a line a minute.
     pub progress: bool,
     /// Write a checkpoint every this many seconds of simulated time (`--checkpoint-every`).
     pub checkpoint_every: Option<f64>,
@@ -244,7 +244,7 @@ fn drive(
     let steps = sim.scene().steps();
     let every = sim.scene().sample_every();
     let first = sim.world.step + 1;
-    let bar = progress_bar(progress, steps, first - 1);
+    let mut reporter = progress.then(|| Reporter::new(steps, first - 1));
     let started = Instant::now();
     let mut failure = None;
     if initial {
@@ -273,19 +273,14 @@ fn drive(
                 state.checkpoint(dir, &sim, &mut out, started.elapsed().as_secs_f64())?;
             }
         }
-        if let Some(b) = &bar {
+        if let Some(r) = &mut reporter {
             if k % 200 == 0 || k == steps {
-                b.set_position(k);
-                b.set_message(format!(
-                    "t = {:.3} s, N = {}",
-                    sim.time(),
-                    sim.world.filaments.len()
-                ));
+                r.update(k, &sim);
             }
         }
     }
-    if let Some(b) = bar {
-        b.finish_and_clear();
+    if let Some(r) = reporter {
+        r.finish();
     }
     let wall = state.wall_before + started.elapsed().as_secs_f64();
     out.series.finish()?;
@@ -337,8 +332,17 @@ fn summarise(
         mean_solves_per_step: per(counters.solves, counters.steps),
         mean_cg_iterations_per_step: per(counters.cg_iterations, counters.steps),
         mean_cg_iterations_per_solve: per(counters.cg_iterations, counters.solves),
+        peak_memory_mib: peak_memory_mib(),
         warnings,
     }
+}
+
+/// Peak resident memory of this process (MiB): `VmHWM` of /proc/self/status, on Linux.
+fn peak_memory_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
 }
 
 /// The line `actinet run` and `actinet resume` print at the end.
@@ -354,19 +358,82 @@ pub fn report_line(summary: &Summary, dir: &Path) -> String {
     )
 }
 
-fn progress_bar(enabled: bool, steps: u64, at: u64) -> Option<indicatif::ProgressBar> {
-    use std::io::IsTerminal;
-    if !enabled || !std::io::stderr().is_terminal() {
-        return None;
+/// Progress on stderr: a bar when stderr is a terminal, else (a log file, a batch job) one
+/// line per [`Reporter::LINE_INTERVAL`] of wall time with the simulated time, the filament
+/// count, the recent cost per step and the time left at that cost.
+enum Reporter {
+    Bar(indicatif::ProgressBar),
+    Lines {
+        steps: u64,
+        last: Instant,
+        last_step: u64,
+    },
+}
+
+impl Reporter {
+    const LINE_INTERVAL: std::time::Duration = std::time::Duration::from_secs(60);
+
+    fn new(steps: u64, at: u64) -> Reporter {
+        use std::io::IsTerminal;
+        if !std::io::stderr().is_terminal() {
+            return Reporter::Lines {
+                steps,
+                last: Instant::now(),
+                last_step: at,
+            };
+        }
+        let bar = indicatif::ProgressBar::new(steps);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {percent}% eta {eta} {msg}",
+            )
+            .expect("template")
+            .progress_chars("=> "),
+        );
+        bar.set_position(at);
+        Reporter::Bar(bar)
     }
-    let bar = indicatif::ProgressBar::new(steps);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {percent}% eta {eta} {msg}",
-        )
-        .expect("template")
-        .progress_chars("=> "),
-    );
-    bar.set_position(at);
-    Some(bar)
+
+    /// After step `k` of the run.
+    fn update(&mut self, k: u64, sim: &Simulation) {
+        match self {
+            Reporter::Bar(b) => {
+                b.set_position(k);
+                b.set_message(format!(
+                    "t = {:.3} s, N = {}",
+                    sim.time(),
+                    sim.world.filaments.len()
+                ));
+            }
+            Reporter::Lines {
+                steps,
+                last,
+                last_step,
+            } => {
+                let elapsed = last.elapsed();
+                if elapsed < Self::LINE_INTERVAL || k == *last_step {
+                    return;
+                }
+                let per_step = elapsed.as_secs_f64() / (k - *last_step) as f64;
+                let left_h = per_step * (*steps - k) as f64 / 3600.0;
+                eprintln!(
+                    "actinet: t = {:.3} of {:.3} s ({:.1} %), N = {}, {:.3} s per step, \
+                     {left_h:.2} h left at that cost",
+                    sim.time(),
+                    sim.scene().run.duration,
+                    100.0 * k as f64 / *steps as f64,
+                    sim.world.filaments.len(),
+                    per_step,
+                );
+                *last = Instant::now();
+                *last_step = k;
+            }
+        }
+    }
+
+    fn finish(self) {
+        if let Reporter::Bar(b) = self {
+            b.finish_and_clear();
+        }
+    }
 }

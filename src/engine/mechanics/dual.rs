@@ -723,10 +723,13 @@ impl Lower<'_> {
                     *zc -= tc;
                 }
             }
+            // each row's entries last first: the nearest earlier groups, which the sweep
+            // needs next, are served first, and the sweep reads memory in one direction
+            // (every entry reaches a different column, so the sums are unchanged)
             for c in a..b {
                 let (ra, rs) = (self.start[c] as usize, self.split[c] as usize);
                 let wz = self.relaxation * z[c - base];
-                for (&d, &v) in self.column[ra..rs].iter().zip(&self.value[ra..rs]) {
+                for (&d, &v) in self.column[ra..rs].iter().zip(&self.value[ra..rs]).rev() {
                     later[d as usize - base] += v * wz;
                 }
             }
