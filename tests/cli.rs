@@ -235,6 +235,14 @@ fn run_writes_every_file_of_scene_md() {
             "summary.json lacks {key}:\n{summary}"
         );
     }
+    // the process's peak resident memory, where the system reports it
+    if cfg!(target_os = "linux") {
+        let json: serde_json::Value = serde_json::from_str(&summary).unwrap();
+        let mib = json["peak_memory_mib"]
+            .as_f64()
+            .expect("peak_memory_mib on Linux");
+        assert!(mib > 1.0 && mib < 4096.0, "peak_memory_mib = {mib}");
+    }
 
     // scene.toml: the resolved scene, version-stamped, equal to the scene that ran
     let resolved = std::fs::read_to_string(out_dir.join("scene.toml")).unwrap();
