@@ -92,7 +92,8 @@ fn kill_after<S: AsRef<std::ffi::OsStr>>(args: &[S], after: Duration) -> bool {
     true
 }
 
-/// The files that must be identical, with `summary.json` less its wall-clock fields.
+/// The files that must be identical, with `summary.json` less its wall-clock and memory
+/// fields.
 fn outputs(dir: &Path) -> Vec<(String, String)> {
     let read = |n: &str| {
         std::fs::read_to_string(dir.join(n))
@@ -100,7 +101,15 @@ fn outputs(dir: &Path) -> Vec<(String, String)> {
     };
     let summary: String = read("summary.json")
         .lines()
-        .filter(|l| !l.contains("\"wall_time_s\"") && !l.contains("\"us_per_vertex_step\""))
+        .filter(|l| {
+            ![
+                "\"wall_time_s\"",
+                "\"us_per_vertex_step\"",
+                "\"peak_memory_mib\"",
+            ]
+            .iter()
+            .any(|k| l.contains(k))
+        })
         .collect::<Vec<_>>()
         .join("\n");
     vec![

@@ -109,7 +109,7 @@ fn read(dir: &Path, file: &str) -> Vec<u8> {
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", dir.join(file).display()))
 }
 
-/// summary.json without the lines of its wall-clock fields.
+/// summary.json without the lines of its wall-clock and memory fields.
 fn summary_without_timing(dir: &Path) -> String {
     let text = String::from_utf8(read(dir, "summary.json")).unwrap();
     assert!(
@@ -119,7 +119,13 @@ fn summary_without_timing(dir: &Path) -> String {
     text.lines()
         .filter(|l| {
             let l = l.trim_start();
-            !l.starts_with("\"wall_time_s\"") && !l.starts_with("\"us_per_vertex_step\"")
+            ![
+                "\"wall_time_s\"",
+                "\"us_per_vertex_step\"",
+                "\"peak_memory_mib\"",
+            ]
+            .iter()
+            .any(|k| l.starts_with(k))
         })
         .collect::<Vec<_>>()
         .join("\n")

@@ -149,7 +149,8 @@ pub struct SolverParams {
     pub brownian_tolerance: Option<f64>,
     /// Relaxation ω of the symmetric block Gauss–Seidel preconditioner (block SSOR): the
     /// sweeps scale the other blocks' terms by ω. It changes only how fast a solve reaches its
-    /// tolerance, not the tolerance. 1 = Gauss–Seidel.
+    /// tolerance, not the tolerance. 1 = Gauss–Seidel; the default 0.7 takes 13–16 % fewer
+    /// iterations on the reference network (BENCHMARKS.md).
     pub relaxation: f64,
 }
 
@@ -160,7 +161,7 @@ impl Default for SolverParams {
             max_iterations: 500,
             contact_iterations: 16,
             brownian_tolerance: None,
-            relaxation: 1.0,
+            relaxation: 0.7,
         }
     }
 }

@@ -119,7 +119,7 @@ pub fn column(header: &[String], name: &str) -> usize {
         .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
 }
 
-/// summary.json without its wall-clock fields.
+/// summary.json without its wall-clock and memory fields.
 pub fn summary_sans_wall(path: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path)
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
@@ -127,11 +127,12 @@ pub fn summary_sans_wall(path: &Path) -> serde_json::Value {
     let m = v.as_object_mut().unwrap();
     assert!(m.remove("wall_time_s").is_some(), "{}", path.display());
     assert!(m.remove("us_per_vertex_step").is_some());
+    m.remove("peak_memory_mib");
     v
 }
 
 /// The two run folders hold the same files with the same bytes (summary.json: the same
-/// JSON apart from the wall-clock fields).
+/// JSON apart from the wall-clock and memory fields).
 pub fn assert_same_run(a: &Path, b: &Path) {
     let names = |d: &Path| {
         let mut v: Vec<String> = std::fs::read_dir(d)
