@@ -43,6 +43,10 @@ enum Command {
     Resume {
         /// Output folder of a run started with --checkpoint-every.
         dir: PathBuf,
+        /// Worker threads from here on, instead of the scene's run.threads (0 = all cores):
+        /// the outputs do not depend on it.
+        #[arg(long, value_name = "N")]
+        threads: Option<u32>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -149,8 +153,12 @@ fn execute(cmd: Command) -> Result<(), String> {
             }
             Ok(())
         }
-        Command::Resume { dir, quiet } => {
-            let summary = resume(&dir, !quiet).map_err(|e| e.to_string())?;
+        Command::Resume {
+            dir,
+            threads,
+            quiet,
+        } => {
+            let summary = resume(&dir, threads, !quiet).map_err(|e| e.to_string())?;
             if !quiet {
                 eprintln!("{}", report_line(&summary, &dir));
             }

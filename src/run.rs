@@ -132,9 +132,24 @@ pub fn run(
 }
 
 /// Continues the run in `dir` from its last checkpoint (`actinet resume`): the outputs end up
-/// byte-identical to those of a run that was never interrupted (wall times aside).
-pub fn resume(dir: &Path, progress: bool) -> Result<Summary, RunError> {
-    let (scene, state) = checkpoint::load_for_resume(dir)?;
+/// byte-identical to those of a run that was never interrupted (wall time and memory aside).
+/// `threads` replaces the scene's `run.threads` from here on (the outputs do not depend on it;
+/// `scene.toml` keeps the value the run started with).
+pub fn resume(dir: &Path, threads: Option<u32>, progress: bool) -> Result<Summary, RunError> {
+    if let Some(t) = threads.filter(|&t| t > crate::scene::MAX_THREADS) {
+        return Err(RunError::Argument {
+            arg: "--threads".into(),
+            value: t.to_string(),
+            allowed: format!(
+                "must lie in [0, {}] (0 = all cores)",
+                crate::scene::MAX_THREADS
+            ),
+        });
+    }
+    let (mut scene, state) = checkpoint::load_for_resume(dir)?;
+    if let Some(t) = threads {
+        scene.run.threads = t;
+    }
     let RunState {
         world,
         counters,

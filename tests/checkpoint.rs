@@ -92,8 +92,8 @@ fn kill_after<S: AsRef<std::ffi::OsStr>>(args: &[S], after: Duration) -> bool {
     true
 }
 
-/// The files that must be identical, with `summary.json` less its wall-clock and memory
-/// fields.
+/// The files that must be identical, with `summary.json` less what depends on the machine
+/// (wall clock, memory, threads).
 fn outputs(dir: &Path) -> Vec<(String, String)> {
     let read = |n: &str| {
         std::fs::read_to_string(dir.join(n))
@@ -106,6 +106,7 @@ fn outputs(dir: &Path) -> Vec<(String, String)> {
                 "\"wall_time_s\"",
                 "\"us_per_vertex_step\"",
                 "\"peak_memory_mib\"",
+                "\"threads\"",
             ]
             .iter()
             .any(|k| l.contains(k))
@@ -141,10 +142,16 @@ fn next_uniform(state: &mut u64) -> f64 {
 }
 
 /// Resumes `dir` until the run completes, killing the first resume after `second_kill` when
-/// given. A kill that came before the first checkpoint must be reported as such; the run is
-/// then started again (what a user would do). A run that was not killed must be refused as
-/// completed.
-fn finish(dir: &Path, seed: u64, was_killed: bool, second_kill: Option<Duration>) {
+/// given, the last with `threads` when given. A kill that came before the first checkpoint
+/// must be reported as such; the run is then started again (what a user would do). A run that
+/// was not killed must be refused as completed.
+fn finish(
+    dir: &Path,
+    seed: u64,
+    was_killed: bool,
+    second_kill: Option<Duration>,
+    threads: Option<&str>,
+) {
     if !was_killed {
         let o = actinet(&["resume", dir.to_str().unwrap(), "--quiet"]);
         assert!(stderr(&o).contains("already completed"), "{}", stderr(&o));
@@ -155,8 +162,23 @@ fn finish(dir: &Path, seed: u64, was_killed: bool, second_kill: Option<Duration>
             return; // the resume finished before its kill
         }
     }
-    let o = actinet(&["resume", dir.to_str().unwrap(), "--quiet"]);
+    let mut args = vec!["resume", dir.to_str().unwrap(), "--quiet"];
+    if let Some(t) = threads {
+        args.extend(["--threads", t]);
+    }
+    let o = actinet(&args);
     let e = stderr(&o);
+    if o.status.success() {
+        if let Some(t) = threads {
+            let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+            let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+            assert_eq!(
+                v["threads"].as_u64(),
+                t.parse().ok(),
+                "resume --threads {t}"
+            );
+        }
+    }
     // done, or killed after summary.json was written (the comparison checks the files)
     if o.status.success() || e.contains("already completed") {
         return;
@@ -210,7 +232,9 @@ fn killed_and_resumed_runs_equal_an_uninterrupted_one() {
         killed += was_killed as u32;
         // trials 1 and 3 are killed a second time, while resuming
         let second = (trial % 2 == 1).then(|| full.mul_f64(0.1 + 0.5 * next_uniform(&mut rng)));
-        finish(&dir, seed, was_killed, second);
+        // trials 2 and 3 finish on two threads (outputs do not depend on threads)
+        let threads = (trial >= 2).then_some("2");
+        finish(&dir, seed, was_killed, second, threads);
         assert_same_outputs(&reference, &dir, &format!("trial {trial} (kill at {at:?})"));
     }
     assert!(

@@ -459,6 +459,15 @@ fn bad_input_fails_with_one_line_naming_the_key() {
             "a rejected scene created its output folder: {line}"
         );
     }
+    // a thread count out of range for resume is named before the folder is read
+    let out = actinet(&[
+        "resume",
+        tmp.join("none").to_str().unwrap(),
+        "--threads",
+        "5000",
+    ]);
+    let line = assert_one_line_error(&out, &["--threads 5000", "[0, 1024]"]);
+    assert!(line.starts_with("actinet: error: "), "{line}");
 }
 
 #[test]

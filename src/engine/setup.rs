@@ -76,9 +76,21 @@ pub fn add_straight_filament(
     id
 }
 
+/// The longest straight filament that fits in a cylinder of `radius` and `height` with both
+/// ends `margin` from the walls (µm): the diagonal of its axial cross-section, 0 if none fits.
+pub fn longest_chord(radius: f64, height: f64, margin: f64) -> f64 {
+    let (w, h) = (2.0 * (radius - margin), height - 2.0 * margin);
+    if w < 0.0 || h < 0.0 {
+        return 0.0;
+    }
+    w.hypot(h)
+}
+
 /// A straight filament of length `len` with both ends inside the cylinder (radius `radius`,
 /// height `height`), keeping a margin of one filament radius: isotropic direction and uniform
-/// centre, by rejection; if nothing fits in 1000 tries, a horizontal filament through the axis.
+/// centre, by rejection; if nothing fits in 1000 tries (a length near the longest chord, which
+/// scene validation allows at most), one through the centre, tilted from the horizontal just
+/// enough to fit.
 fn place_one(
     r: &mut rand_chacha::ChaCha8Rng,
     radius: f64,
@@ -108,7 +120,9 @@ fn place_one(
         }
     }
     let phi = std::f64::consts::TAU * rng::uniform(r);
-    let dir = Vector3::new(libm::cos(phi), libm::sin(phi), 0.0);
+    let across = (2.0 * (radius - margin) / len).min(1.0);
+    let up = (1.0 - across * across).sqrt();
+    let dir = Vector3::new(across * libm::cos(phi), across * libm::sin(phi), up);
     (
         Vector3::new(0.0, 0.0, height / 2.0) - dir * (len / 2.0),
         dir,

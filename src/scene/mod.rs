@@ -43,6 +43,9 @@ pub struct Scene {
     pub output: OutputParams,
 }
 
+/// Most worker threads a run may ask for (`run.threads`, `actinet resume --threads`).
+pub const MAX_THREADS: u32 = 1024;
+
 /// `[run]`: time stepping, seed and threads.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

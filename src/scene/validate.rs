@@ -244,11 +244,11 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
         false,
         "s",
     )?;
-    if r.threads > 1024 {
+    if r.threads > MAX_THREADS {
         return Err(c.fail(
             "run.threads",
             r.threads,
-            "must lie in [0, 1024] (0 = all cores)",
+            &format!("must lie in [0, {MAX_THREADS}] (0 = all cores)"),
         ));
     }
     if r.sample_interval < r.dt {
@@ -474,6 +474,22 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
             f.initial_count,
             "places filaments of length filament.max_length, which is inf",
         ));
+    }
+    if let (Some(p), true) = (&s.piston, f.initial_count > 0) {
+        let chord = crate::engine::setup::longest_chord(p.radius, p.initial_height, f.radius);
+        if !(f.max_length <= chord) {
+            return Err(c.fail(
+                "filament.max_length",
+                f.max_length,
+                &format!(
+                    "the filament.initial_count = {} initial filaments have this length and \
+                     must fit in the piston: at most its longest chord, {chord:.4} µm \
+                     (piston.radius = {}, piston.initial_height = {}, one filament.radius \
+                     from the walls); enlarge the piston or set filament.initial_count = 0",
+                    f.initial_count, p.radius, p.initial_height
+                ),
+            ));
+        }
     }
 
     for (i, fil) in s.filaments.iter().enumerate() {
