@@ -128,3 +128,32 @@ fn place_one(
         dir,
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn filaments_up_to_the_longest_chord_are_placed_inside() {
+        let (radius, height, margin) = (0.5, 0.1, 0.005);
+        let chord = longest_chord(radius, height, margin);
+        assert!((chord - (0.99f64.powi(2) + 0.09f64.powi(2)).sqrt()).abs() < 1e-12);
+        let mut r = rng::stream(7, Purpose::Placement, 0);
+        for len in [0.3, 0.9, 0.98, 0.99, chord] {
+            for _ in 0..20 {
+                let (a, dir) = place_one(&mut r, radius, height, len, margin);
+                for p in [a, a + dir * len] {
+                    let rho = (p.x * p.x + p.y * p.y).sqrt();
+                    let tol = 1e-12;
+                    assert!(
+                        rho <= radius - margin + tol
+                            && p.z >= margin - tol
+                            && p.z <= height - margin + tol,
+                        "length {len}: end {p:?} outside"
+                    );
+                }
+                assert!((dir.norm() - 1.0).abs() < 1e-12);
+            }
+        }
+    }
+}
