@@ -88,9 +88,9 @@ pub fn longest_chord(radius: f64, height: f64, margin: f64) -> f64 {
 
 /// A straight filament of length `len` with both ends inside the cylinder (radius `radius`,
 /// height `height`), keeping a margin of one filament radius: isotropic direction and uniform
-/// centre, by rejection; if nothing fits in 1000 tries (a length near the longest chord, which
-/// scene validation allows at most), one through the centre, tilted from the horizontal just
-/// enough to fit.
+/// centre, by rejection; if nothing fits in 1000 tries, one through the centre: tilted from
+/// the horizontal just enough to fit when it is no longer than the longest chord, else
+/// horizontal (sticking out; scene validation warns).
 fn place_one(
     r: &mut rand_chacha::ChaCha8Rng,
     radius: f64,
@@ -120,7 +120,13 @@ fn place_one(
         }
     }
     let phi = std::f64::consts::TAU * rng::uniform(r);
-    let across = (2.0 * (radius - margin) / len).min(1.0);
+    // horizontal when it fits that way or not at all (then it sticks out: scene validation
+    // warns), else tilted just enough
+    let across = if len <= longest_chord(radius, height, margin) {
+        (2.0 * (radius - margin) / len).min(1.0)
+    } else {
+        1.0
+    };
     let up = (1.0 - across * across).sqrt();
     let dir = Vector3::new(across * libm::cos(phi), across * libm::sin(phi), up);
     (
@@ -155,5 +161,19 @@ mod tests {
                 assert!((dir.norm() - 1.0).abs() < 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn initial_filaments_longer_than_the_chord_are_warned_about() {
+        let scene = std::fs::read_to_string("scenes/piston.toml").unwrap();
+        let warned = |len: &str| {
+            let set = [format!("filament.max_length={len}")];
+            let (_, w) = Scene::from_toml_with_overrides(&scene, "piston.toml", &set).unwrap();
+            w.iter()
+                .any(|w| w.key == "filament.max_length" && w.message.contains("chord"))
+        };
+        assert!(!warned("0.3"));
+        assert!(!warned("0.99"));
+        assert!(warned("2.0"));
     }
 }

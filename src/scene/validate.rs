@@ -477,18 +477,19 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
     }
     if let (Some(p), true) = (&s.piston, f.initial_count > 0) {
         let chord = crate::engine::setup::longest_chord(p.radius, p.initial_height, f.radius);
-        if !(f.max_length <= chord) {
-            return Err(c.fail(
-                "filament.max_length",
-                f.max_length,
-                &format!(
-                    "the filament.initial_count = {} initial filaments have this length and \
-                     must fit in the piston: at most its longest chord, {chord:.4} µm \
-                     (piston.radius = {}, piston.initial_height = {}, one filament.radius \
-                     from the walls); enlarge the piston or set filament.initial_count = 0",
-                    f.initial_count, p.radius, p.initial_height
+        if f.max_length > chord {
+            warnings.push(Warning {
+                key: "filament.max_length".into(),
+                message: format!(
+                    "the filament.initial_count = {} initial filaments of {} µm are longer than \
+                     the piston's longest chord, {chord:.4} µm (piston.radius = {}, \
+                     piston.initial_height = {}): they start through its axis, sticking out, \
+                     and the walls push them in at the first steps (far out, the first step \
+                     is numerically unstable); enlarge the piston or set \
+                     filament.initial_count = 0",
+                    f.initial_count, f.max_length, p.radius, p.initial_height
                 ),
-            ));
+            });
         }
     }
 
@@ -531,7 +532,8 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
                 warnings.push(Warning {
                     key: key("minus_end"),
                     message: format!(
-                        "the filament reaches outside the piston (radius {} µm, height {} µm);                          the walls push it in at the first steps",
+                        "the filament reaches outside the piston (radius {} µm, height {} µm); \
+                         the walls push it in at the first steps",
                         p.radius, p.initial_height
                     ),
                 });
