@@ -4,9 +4,8 @@
 //! interruption and every other process sharing the cores; this does not.
 //!
 //! ```sh
-//! actinet run scenes/piston.toml --out ref --checkpoint-every 0.25
-//! # keep a copy of each checkpoint.json as it is written, e.g. CKPTS/step-<step>.json, then
-//! cargo run --release --example trajectory_cost -- CKPTS 10 [KEY=VALUE ...]
+//! actinet run scenes/piston.toml --out ref --checkpoint-every 0.25 --keep-checkpoints
+//! cargo run --release --example trajectory_cost -- ref/checkpoints 10 [KEY=VALUE ...]
 //! ```
 //!
 //! Prints, per checkpoint, t, N, vertices, wall s per step, µs per vertex-step, solves and CG

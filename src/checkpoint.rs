@@ -189,9 +189,23 @@ fn split_line(bytes: &[u8]) -> Option<(&[u8], &[u8])> {
     Some((&bytes[..at], &bytes[at + 1..]))
 }
 
-/// Writes `state` as the checkpoint of `dir`, atomically.
-pub fn write(dir: &Path, state: &RunState) -> Result<(), RunError> {
-    write_atomic(&path(dir), &encode(state))
+/// Writes `state` as the checkpoint of `dir`, atomically; with `keep`, also as
+/// `dir/checkpoints/step-NNNNNNNNN.json` (one file per checkpoint, never overwritten by a
+/// later one: for restarting from an earlier time or measuring a run's cost along its way).
+pub fn write(dir: &Path, state: &RunState, keep: bool) -> Result<(), RunError> {
+    let bytes = encode(state);
+    if keep {
+        let kept = kept_dir(dir);
+        std::fs::create_dir_all(&kept).map_err(|e| RunError::output(&kept, e))?;
+        let file = kept.join(format!("step-{:09}.json", state.world.step));
+        write_atomic(&file, &bytes)?;
+    }
+    write_atomic(&path(dir), &bytes)
+}
+
+/// The folder of the checkpoints kept by `--keep-checkpoints`.
+pub fn kept_dir(dir: &Path) -> PathBuf {
+    dir.join("checkpoints")
 }
 
 /// A refusal to resume `dir`.

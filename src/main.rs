@@ -1,6 +1,6 @@
 //! The `actinet` command line: `run`, `resume` and `check` (see `../shared/SCENE.md` and the README).
 
-use actinet::run::{report_line, resume, run, RunOptions};
+use actinet::run::{report_line, resume, run, ResumeOptions, RunOptions};
 use actinet::scene::Scene;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -38,6 +38,9 @@ enum Command {
         /// Write checkpoint.json every SECONDS of simulated time (see `actinet resume`).
         #[arg(long, value_name = "SECONDS")]
         checkpoint_every: Option<f64>,
+        /// Also keep every checkpoint as DIR/checkpoints/step-NNNNNNNNN.json.
+        #[arg(long, requires = "checkpoint_every")]
+        keep_checkpoints: bool,
     },
     /// Continue a killed run from the last checkpoint in its output folder.
     Resume {
@@ -47,6 +50,9 @@ enum Command {
         /// the outputs do not depend on it.
         #[arg(long, value_name = "N")]
         threads: Option<u32>,
+        /// Also keep every checkpoint as DIR/checkpoints/step-NNNNNNNNN.json.
+        #[arg(long)]
+        keep_checkpoints: bool,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -124,6 +130,7 @@ fn execute(cmd: Command) -> Result<(), String> {
             force,
             quiet,
             checkpoint_every,
+            keep_checkpoints,
         } => {
             let (s, warnings) = Scene::load(&scene, &set).map_err(|e| e.to_string())?;
             if out.join("summary.json").exists() && !force {
@@ -146,6 +153,7 @@ fn execute(cmd: Command) -> Result<(), String> {
             let opts = RunOptions {
                 progress: !quiet,
                 checkpoint_every,
+                keep_checkpoints,
             };
             let summary = run(s, warnings, &out, &opts).map_err(|e| e.to_string())?;
             if !quiet {
@@ -156,9 +164,15 @@ fn execute(cmd: Command) -> Result<(), String> {
         Command::Resume {
             dir,
             threads,
+            keep_checkpoints,
             quiet,
         } => {
-            let summary = resume(&dir, threads, !quiet).map_err(|e| e.to_string())?;
+            let opts = ResumeOptions {
+                threads,
+                progress: !quiet,
+                keep_checkpoints,
+            };
+            let summary = resume(&dir, &opts).map_err(|e| e.to_string())?;
             if !quiet {
                 eprintln!("{}", report_line(&summary, &dir));
             }

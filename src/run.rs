@@ -18,6 +18,20 @@ pub struct RunOptions {
     pub progress: bool,
     /// Write a checkpoint every this many seconds of simulated time (`--checkpoint-every`).
     pub checkpoint_every: Option<f64>,
+    /// Also keep every checkpoint as `checkpoints/step-NNNNNNNNN.json` (`--keep-checkpoints`).
+    pub keep_checkpoints: bool,
+}
+
+/// How to resume (not part of the physics).
+#[derive(Debug, Clone, Default)]
+pub struct ResumeOptions {
+    /// Worker threads from here on instead of the scene's `run.threads` (outputs do not
+    /// depend on it).
+    pub threads: Option<u32>,
+    /// As [`RunOptions::progress`].
+    pub progress: bool,
+    /// As [`RunOptions::keep_checkpoints`].
+    pub keep_checkpoints: bool,
 }
 
 /// The files a run appends to.
@@ -103,8 +117,16 @@ pub fn run(
         .map(|s| checkpoint::interval_steps(s, scene.run.dt))
         .transpose()?;
     std::fs::create_dir_all(dir).map_err(|e| RunError::output(dir, e))?;
-    // a checkpoint of an earlier run in this folder (--force) must never be resumed into this one
+    // a checkpoint of an earlier run in this folder (--force) must never be resumed into this
+    // one, nor its kept checkpoints mixed with this one's
     checkpoint::remove(dir)?;
+    let kept = checkpoint::kept_dir(dir);
+    match std::fs::remove_dir_all(&kept) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return Err(RunError::output(&kept, e))
+        }
+        _ => {}
+    }
     let scene_toml = scene.to_resolved_toml();
     write_atomic(&dir.join("scene.toml"), scene_toml.as_bytes())?;
     let want_positions = scene.output.positions;
@@ -126,6 +148,7 @@ pub fn run(
         scene_toml,
         warnings,
         checkpoint_steps,
+        keep: opts.keep_checkpoints,
         wall_before: 0.0,
     };
     drive(sim, out, state, dir, opts.progress, true)
@@ -133,9 +156,10 @@ pub fn run(
 
 /// Continues the run in `dir` from its last checkpoint (`actinet resume`): the outputs end up
 /// byte-identical to those of a run that was never interrupted (wall time and memory aside).
-/// `threads` replaces the scene's `run.threads` from here on (the outputs do not depend on it;
-/// `scene.toml` keeps the value the run started with).
-pub fn resume(dir: &Path, threads: Option<u32>, progress: bool) -> Result<Summary, RunError> {
+/// `opts.threads` replaces the scene's `run.threads` from here on (the outputs do not depend on
+/// it; `scene.toml` keeps the value the run started with).
+pub fn resume(dir: &Path, opts: &ResumeOptions) -> Result<Summary, RunError> {
+    let threads = opts.threads;
     if let Some(t) = threads.filter(|&t| t > crate::scene::MAX_THREADS) {
         return Err(RunError::Argument {
             arg: "--threads".into(),
@@ -192,9 +216,10 @@ pub fn resume(dir: &Path, threads: Option<u32>, progress: bool) -> Result<Summar
         scene_toml,
         warnings,
         checkpoint_steps: Some(checkpoint_steps),
+        keep: opts.keep_checkpoints,
         wall_before: wall_time_s,
     };
-    drive(sim, out, state, dir, progress, false)
+    drive(sim, out, state, dir, opts.progress, false)
 }
 
 /// Piston area S (µm²) and slice height δz (µm) of `layers.csv`, when the scene writes it.
@@ -210,6 +235,8 @@ struct Progress {
     scene_toml: String,
     warnings: Vec<Warning>,
     checkpoint_steps: Option<u64>,
+    /// Keep a copy of every checkpoint (`--keep-checkpoints`).
+    keep: bool,
     /// Wall time spent before this process took over (s).
     wall_before: f64,
 }
@@ -242,7 +269,7 @@ impl Progress {
             checkpoint_steps: self.checkpoint_steps.unwrap_or(0),
             scene_toml: self.scene_toml.clone(),
         };
-        checkpoint::write(dir, &state)
+        checkpoint::write(dir, &state, self.keep)
     }
 }
 

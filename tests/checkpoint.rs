@@ -369,3 +369,63 @@ fn write_errors_stop_the_run_with_the_file_named() {
         assert!(!dir.join("summary.json").exists());
     }
 }
+
+/// `--keep-checkpoints` keeps one complete checkpoint per interval beside the rolling one:
+/// each decodes to the state of its step, and a run folder made from any of them resumes to
+/// the same outputs as the uninterrupted run.
+#[test]
+fn kept_checkpoints_are_complete_and_each_resumes_to_the_same_run() {
+    let tmp = Scratch::new("keep");
+    let seed = 5;
+    let reference = tmp.join("reference");
+    let mut args = run_args(&reference, seed);
+    args.push("--keep-checkpoints".into());
+    let o = actinet(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let kept = reference.join("checkpoints");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&kept)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    // t = 0, then every 0.025 s (50 steps) before the end at 0.3 s: steps 0, 50, …, 550
+    let steps: Vec<u64> = files
+        .iter()
+        .map(|f| {
+            let bytes = std::fs::read(f).unwrap();
+            actinet::checkpoint::decode(&bytes, f).unwrap().world.step
+        })
+        .collect();
+    assert_eq!(steps, (0..12).map(|k| 50 * k).collect::<Vec<u64>>());
+    for (i, f) in files.iter().enumerate() {
+        assert_eq!(
+            f.file_name().unwrap().to_str().unwrap(),
+            format!("step-{:09}.json", steps[i])
+        );
+    }
+    // a later --force run into the same folder starts with no stale copies
+    let again = actinet(&[args.clone(), vec!["--force".into()]].concat());
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert_eq!(std::fs::read_dir(&kept).unwrap().count(), files.len());
+    // resume from a middle one, as from the rolling checkpoint of a killed run
+    let partial = tmp.join("from-kept");
+    std::fs::create_dir_all(&partial).unwrap();
+    let uninterrupted = tmp.join("uninterrupted");
+    let o = actinet(&run_args(&uninterrupted, seed));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let middle = &files[files.len() / 2];
+    let state = actinet::checkpoint::decode(&std::fs::read(middle).unwrap(), middle).unwrap();
+    std::fs::write(partial.join("scene.toml"), &state.scene_toml).unwrap();
+    std::fs::copy(middle, partial.join("checkpoint.json")).unwrap();
+    for (name, len) in [
+        ("timeseries.csv", Some(state.timeseries_bytes)),
+        ("positions.csv", state.positions_bytes),
+        ("layers.csv", state.layers_bytes),
+    ] {
+        let bytes = std::fs::read(reference.join(name)).unwrap();
+        std::fs::write(partial.join(name), &bytes[..len.unwrap() as usize]).unwrap();
+    }
+    let o = actinet(&["resume", partial.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_same_outputs(&uninterrupted, &partial, "resumed from a kept checkpoint");
+}
