@@ -208,6 +208,27 @@ pub fn kept_dir(dir: &Path) -> PathBuf {
     dir.join("checkpoints")
 }
 
+/// Removes the checkpoints an earlier run kept in `dir` (`step-*.json` in the kept folder,
+/// then the folder if nothing else is in it; anything else there is left alone).
+pub fn remove_kept(dir: &Path) -> Result<(), RunError> {
+    let kept = kept_dir(dir);
+    let entries = match std::fs::read_dir(&kept) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(RunError::output(&kept, e)),
+    };
+    for entry in entries {
+        let path = entry.map_err(|e| RunError::output(&kept, e))?.path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if name.starts_with("step-") && (name.ends_with(".json") || name.ends_with(".tmp")) {
+            std::fs::remove_file(&path).map_err(|e| RunError::output(&path, e))?;
+        }
+    }
+    // not empty: something of the user's is in it
+    let _ = std::fs::remove_dir(&kept);
+    Ok(())
+}
+
 /// A refusal to resume `dir`.
 pub fn refused(dir: &Path, reason: &str) -> RunError {
     RunError::Checkpoint {

@@ -154,6 +154,7 @@ fn execute(cmd: Command) -> Result<(), String> {
                 progress: !quiet,
                 checkpoint_every,
                 keep_checkpoints,
+                report_peak_memory: true,
             };
             let summary = run(s, warnings, &out, &opts).map_err(|e| e.to_string())?;
             if !quiet {
@@ -171,6 +172,7 @@ fn execute(cmd: Command) -> Result<(), String> {
                 threads,
                 progress: !quiet,
                 keep_checkpoints,
+                report_peak_memory: true,
             };
             let summary = resume(&dir, &opts).map_err(|e| e.to_string())?;
             if !quiet {

@@ -20,6 +20,9 @@ pub struct RunOptions {
     pub checkpoint_every: Option<f64>,
     /// Also keep every checkpoint as `checkpoints/step-NNNNNNNNN.json` (`--keep-checkpoints`).
     pub keep_checkpoints: bool,
+    /// Report the process's peak memory in `summary.json` (only meaningful when the process
+    /// runs this simulation alone: `actinet run`, not the runs of a sweep, which share one).
+    pub report_peak_memory: bool,
 }
 
 /// How to resume (not part of the physics).
@@ -32,6 +35,8 @@ pub struct ResumeOptions {
     pub progress: bool,
     /// As [`RunOptions::keep_checkpoints`].
     pub keep_checkpoints: bool,
+    /// As [`RunOptions::report_peak_memory`].
+    pub report_peak_memory: bool,
 }
 
 /// The files a run appends to.
@@ -120,13 +125,7 @@ pub fn run(
     // a checkpoint of an earlier run in this folder (--force) must never be resumed into this
     // one, nor its kept checkpoints mixed with this one's
     checkpoint::remove(dir)?;
-    let kept = checkpoint::kept_dir(dir);
-    match std::fs::remove_dir_all(&kept) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-            return Err(RunError::output(&kept, e))
-        }
-        _ => {}
-    }
+    checkpoint::remove_kept(dir)?;
     let scene_toml = scene.to_resolved_toml();
     write_atomic(&dir.join("scene.toml"), scene_toml.as_bytes())?;
     let want_positions = scene.output.positions;
@@ -149,6 +148,7 @@ pub fn run(
         warnings,
         checkpoint_steps,
         keep: opts.keep_checkpoints,
+        report_memory: opts.report_peak_memory,
         wall_before: 0.0,
     };
     drive(sim, out, state, dir, opts.progress, true)
@@ -217,6 +217,7 @@ pub fn resume(dir: &Path, opts: &ResumeOptions) -> Result<Summary, RunError> {
         warnings,
         checkpoint_steps: Some(checkpoint_steps),
         keep: opts.keep_checkpoints,
+        report_memory: opts.report_peak_memory,
         wall_before: wall_time_s,
     };
     drive(sim, out, state, dir, opts.progress, false)
@@ -237,6 +238,8 @@ struct Progress {
     checkpoint_steps: Option<u64>,
     /// Keep a copy of every checkpoint (`--keep-checkpoints`).
     keep: bool,
+    /// Put the process's peak memory into `summary.json`.
+    report_memory: bool,
     /// Wall time spent before this process took over (s).
     wall_before: f64,
 }
@@ -316,9 +319,7 @@ fn drive(
             }
         }
         if let Some(r) = &mut reporter {
-            if k % 200 == 0 || k == steps {
-                r.update(k, &sim);
-            }
+            r.update(k, &sim);
         }
     }
     if let Some(r) = reporter {
@@ -334,7 +335,8 @@ fn drive(
     }
     let mut warnings = state.warnings;
     warnings.extend(crate::plot::overview::after_run(dir));
-    let summary = summarise(&sim, failure.as_ref(), wall, warnings);
+    let memory = state.report_memory.then(peak_memory_mib).flatten();
+    let summary = summarise(&sim, failure.as_ref(), wall, memory, warnings);
     summary.write(dir)?;
     match failure {
         Some(e) => Err(e.into()),
@@ -346,6 +348,7 @@ fn summarise(
     sim: &Simulation,
     failure: Option<&crate::error::NumericsError>,
     wall: f64,
+    peak_memory_mib: Option<f64>,
     warnings: Vec<Warning>,
 ) -> Summary {
     let counters = sim.counters();
@@ -374,7 +377,7 @@ fn summarise(
         mean_solves_per_step: per(counters.solves, counters.steps),
         mean_cg_iterations_per_step: per(counters.cg_iterations, counters.steps),
         mean_cg_iterations_per_solve: per(counters.cg_iterations, counters.solves),
-        peak_memory_mib: peak_memory_mib(),
+        peak_memory_mib,
         warnings,
     }
 }
@@ -436,10 +439,14 @@ impl Reporter {
         Reporter::Bar(bar)
     }
 
-    /// After step `k` of the run.
+    /// After step `k` of the run (the bar is redrawn every 200 steps, a line is due once
+    /// `LINE_INTERVAL` has passed).
     fn update(&mut self, k: u64, sim: &Simulation) {
         match self {
             Reporter::Bar(b) => {
+                if k % 200 != 0 && k != b.length().unwrap_or(0) {
+                    return;
+                }
                 b.set_position(k);
                 b.set_message(format!(
                     "t = {:.3} s, N = {}",

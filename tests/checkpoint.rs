@@ -371,8 +371,9 @@ fn write_errors_stop_the_run_with_the_file_named() {
 }
 
 /// `--keep-checkpoints` keeps one complete checkpoint per interval beside the rolling one:
-/// each decodes to the state of its step, and a run folder made from any of them resumes to
-/// the same outputs as the uninterrupted run.
+/// each decodes to the state of its step, and a run folder made from one of them resumes, on
+/// two threads, to the same outputs as the uninterrupted one-thread run, keeping the later
+/// checkpoints.
 #[test]
 fn kept_checkpoints_are_complete_and_each_resumes_to_the_same_run() {
     let tmp = Scratch::new("keep");
@@ -403,10 +404,15 @@ fn kept_checkpoints_are_complete_and_each_resumes_to_the_same_run() {
             format!("step-{:09}.json", steps[i])
         );
     }
-    // a later --force run into the same folder starts with no stale copies
+    // a later --force run into the same folder starts with no stale copies, and leaves a
+    // file of the user's there alone
+    std::fs::write(kept.join("step-999999999.json"), "stale").unwrap();
+    std::fs::write(kept.join("notes.txt"), "mine").unwrap();
     let again = actinet(&[args.clone(), vec!["--force".into()]].concat());
     assert!(again.status.success(), "{}", stderr(&again));
-    assert_eq!(std::fs::read_dir(&kept).unwrap().count(), files.len());
+    assert!(!kept.join("step-999999999.json").exists());
+    assert!(kept.join("notes.txt").exists());
+    assert_eq!(std::fs::read_dir(&kept).unwrap().count(), files.len() + 1);
     // resume from a middle one, as from the rolling checkpoint of a killed run
     let partial = tmp.join("from-kept");
     std::fs::create_dir_all(&partial).unwrap();
@@ -425,7 +431,40 @@ fn kept_checkpoints_are_complete_and_each_resumes_to_the_same_run() {
         let bytes = std::fs::read(reference.join(name)).unwrap();
         std::fs::write(partial.join(name), &bytes[..len.unwrap() as usize]).unwrap();
     }
-    let o = actinet(&["resume", partial.to_str().unwrap(), "--quiet"]);
+    // on two threads, keeping its own checkpoints from there on
+    let p = partial.to_str().unwrap();
+    let o = actinet(&[
+        "resume",
+        p,
+        "--quiet",
+        "--threads",
+        "2",
+        "--keep-checkpoints",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_same_outputs(&uninterrupted, &partial, "resumed from a kept checkpoint");
+    let summary = std::fs::read_to_string(partial.join("summary.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    assert_eq!(v["threads"].as_u64(), Some(2));
+    let after: Vec<u64> = std::fs::read_dir(partial.join("checkpoints"))
+        .unwrap()
+        .map(|e| {
+            let f = e.unwrap().path();
+            actinet::checkpoint::decode(&std::fs::read(&f).unwrap(), &f)
+                .unwrap()
+                .world
+                .step
+        })
+        .collect();
+    let mut after = after;
+    after.sort();
+    let from = state.world.step;
+    assert_eq!(
+        after,
+        steps
+            .iter()
+            .copied()
+            .filter(|&s| s > from)
+            .collect::<Vec<_>>()
+    );
 }

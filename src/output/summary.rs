@@ -39,7 +39,8 @@ pub struct Summary {
     /// Mean conjugate-gradient iterations per linear solve.
     pub mean_cg_iterations_per_solve: f64,
     /// Peak resident memory of the process that finished the run (MiB; Linux only, absent
-    /// elsewhere). After `resume`, that of the resumed process.
+    /// elsewhere). After `resume`, that of the resumed process; absent for the runs of a
+    /// sweep, which share one process.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub peak_memory_mib: Option<f64>,
     /// Warnings about the scene and the run.
