@@ -137,6 +137,13 @@ impl ContactSpace {
         self.coupling_mu.resize(couplings, [0.0; 3]);
     }
 
+    pub(super) fn set_mu(&mut self, i: usize, m: [f64; 3]) {
+        self.coupling_mu[i] = m;
+    }
+    pub(super) fn get_mu(&self, i: usize) -> Option<[f64; 3]> {
+        self.coupling_mu.get(i).copied()
+    }
+
     /// Number of columns (0: the blocks alone are the exact solve).
     pub(super) fn columns(&self) -> usize {
         self.columns.len()
@@ -535,13 +542,24 @@ impl ContactSpace {
         let pool = pool.filter(|_| self.columns.len() >= MIN_PARALLEL_COLUMNS);
         let (touched, term_start, terms) = (&self.touched, &self.term_start, &self.terms);
         // the full system's residual −G·K·r gathered per touched vertex, over half h of them:
-        // its squared norm and whether every coordinate is within the Brownian bound
-        let measure = |h: usize, r: &[f64]| {
+        // its squared norm and whether every coordinate is within the Brownian bound; an
+        // incomplete measure stops once this half alone exceeds both criteria (the solve cannot
+        // have converged), which most iterations know after a few vertices
+        // (the judge's own expression on a prefix of the half's sum, which the total can
+        // only exceed, so the decision is the complete measure's, bit for bit)
+        let limit = (stop.tolerance * stop.rhs_norm).powi(2);
+        let exceeds = |sum: f64| {
+            sum > limit && stop.rhs_norm > 0.0 && sum.sqrt() / stop.rhs_norm > stop.tolerance
+        };
+        let measure = |h: usize, r: &[f64], complete: bool| {
             let half = touched.len() / 2;
             let range = [0..half, half..touched.len()][h].clone();
             let mut sum = 0.0;
             let mut within = stop.bound > 0.0;
             for i in range {
+                if !complete && !within && exceeds(sum) {
+                    break;
+                }
                 let e: Vector3<f64> = terms[term_start[i] as usize..term_start[i + 1] as usize]
                     .iter()
                     .fold(Vector3::zeros(), |e, (c, kg)| e - kg * r[*c as usize]);

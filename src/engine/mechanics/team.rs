@@ -65,9 +65,11 @@ pub(super) struct Workspace {
     spill: [Vec<f64>; 2],
 }
 
-/// How the iteration stops: `measure(h, r)` gives half `h`'s part (a sum of squares and
-/// whether all of it is within a bound) of the residual that matters, and `judge(sum, all)`
-/// the residual to report and whether it is good enough.
+/// How the iteration stops: `measure(h, r, complete)` gives half `h`'s part (a sum of squares
+/// and whether all of it is within a bound) of the residual that matters, and `judge(sum, all)`
+/// the residual to report and whether it is good enough. An incomplete measure may stop as soon
+/// as its half alone rules the solve unconverged (the judge then says so from the part it got);
+/// a converged solve's measure is always complete.
 pub(super) struct Criterion<M, J> {
     pub measure: M,
     pub judge: J,
@@ -85,7 +87,7 @@ pub(super) fn solve<M, J>(
     pool: Option<&rayon::ThreadPool>,
 ) -> CgInfo
 where
-    M: Fn(usize, &[f64]) -> (f64, bool) + Sync,
+    M: Fn(usize, &[f64], bool) -> (f64, bool) + Sync,
     J: Fn(f64, bool) -> (f64, bool) + Sync,
 {
     let n = b.len();
@@ -182,7 +184,7 @@ fn iterate<M, J>(
     stop: &Criterion<M, J>,
 ) -> CgInfo
 where
-    M: Fn(usize, &[f64]) -> (f64, bool) + Sync,
+    M: Fn(usize, &[f64], bool) -> (f64, bool) + Sync,
     J: Fn(f64, bool) -> (f64, bool) + Sync,
 {
     // SAFETY (every block below): in each phase a member writes only the ranges that phase
@@ -240,9 +242,9 @@ where
             );
         });
     };
-    let measure = || {
+    let measure = |complete: bool| {
         team.halves(|h| unsafe {
-            let (sum, within) = (stop.measure)(h, v.r.read());
+            let (sum, within) = (stop.measure)(h, v.r.read(), complete);
             put(&sums.residual[h], sum);
             put(&sums.within[h], within as u8 as f64);
         });
@@ -273,7 +275,7 @@ where
             }
         }
     });
-    let (mut rel, done) = measure();
+    let (rel, done) = measure(false);
     if done {
         return CgInfo {
             iterations: 0,
@@ -294,7 +296,7 @@ where
         if !(pq > 0.0) {
             return CgInfo {
                 iterations: it,
-                relative_residual: rel,
+                relative_residual: measure(true).0,
                 converged: false,
             };
         }
@@ -310,8 +312,7 @@ where
                 }
             }
         });
-        let (r, done) = measure();
-        rel = r;
+        let (rel, done) = measure(false);
         if done {
             return CgInfo {
                 iterations: it,
@@ -334,7 +335,7 @@ where
     }
     CgInfo {
         iterations: stop.max_iterations,
-        relative_residual: rel,
+        relative_residual: measure(true).0,
         converged: false,
     }
 }
