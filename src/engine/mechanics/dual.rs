@@ -137,13 +137,6 @@ impl ContactSpace {
         self.coupling_mu.resize(couplings, [0.0; 3]);
     }
 
-    pub(super) fn set_mu(&mut self, i: usize, m: [f64; 3]) {
-        self.coupling_mu[i] = m;
-    }
-    pub(super) fn get_mu(&self, i: usize) -> Option<[f64; 3]> {
-        self.coupling_mu.get(i).copied()
-    }
-
     /// Number of columns (0: the blocks alone are the exact solve).
     pub(super) fn columns(&self) -> usize {
         self.columns.len()
