@@ -6,45 +6,66 @@
 //! ```sh
 //! actinet run scenes/piston.toml --out ref --checkpoint-every 0.25 --keep-checkpoints
 //! cargo run --release --example trajectory_cost -- ref/checkpoints 10 [KEY=VALUE ...]
+//! cargo run --release --example trajectory_cost -- DIR1 DIR2 ... 10 [KEY=VALUE ...]
 //! ```
 //!
-//! Prints, per checkpoint, t, N, vertices, wall s per step, µs per vertex-step, solves and CG
-//! iterations per step, then the integrated wall time over the steps the checkpoints span.
+//! Every `*.json` checkpoint in the folders counts once per step (a step found in two folders
+//! is timed once). Prints, per checkpoint, t, N, vertices, wall s per step, µs per
+//! vertex-step, solves and CG iterations per step, then the integrated wall time over the
+//! steps the checkpoints span.
 
 use actinet::engine::simulation::Simulation;
 use actinet::scene::Scene;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+/// The checkpoint at `path`, or None for a JSON file that is not one.
+fn load(path: &Path) -> Result<Option<actinet::checkpoint::RunState>, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    if !bytes.starts_with(b"actinet-checkpoint") {
+        return Ok(None);
+    }
+    actinet::checkpoint::decode(&bytes, path)
+        .map(Some)
+        .map_err(|e| e.to_string())
+}
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let [dir, steps, overrides @ ..] = args.as_slice() else {
-        return Err("usage: trajectory_cost CHECKPOINT_DIR STEPS [KEY=VALUE ...]".into());
+    let usage = "usage: trajectory_cost CHECKPOINT_DIR [CHECKPOINT_DIR ...] STEPS [KEY=VALUE ...]";
+    let Some(at) = args.iter().position(|a| a.parse::<u64>().is_ok()) else {
+        return Err(usage.into());
     };
+    let (dirs, steps, overrides) = (&args[..at], &args[at], &args[at + 1..]);
+    if dirs.is_empty() {
+        return Err(usage.into());
+    }
     let steps: u64 = steps
         .parse()
         .ok()
         .filter(|&s| s > 0)
         .ok_or(format!("STEPS must be a positive integer, got {steps:?}"))?;
-    let mut files: Vec<(u64, PathBuf, actinet::checkpoint::RunState)> = Vec::new();
-    for entry in std::fs::read_dir(dir).map_err(|e| format!("{dir}: {e}"))? {
-        let path = entry.map_err(|e| e.to_string())?.path();
-        if path.extension().is_some_and(|e| e == "json") {
-            let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-            if !bytes.starts_with(b"actinet-checkpoint") {
-                eprintln!("{}: not a checkpoint, skipped", path.display());
-                continue;
+    // the steps first (one checkpoint in memory at a time: late ones are large)
+    let mut files: Vec<(u64, PathBuf)> = Vec::new();
+    for dir in dirs {
+        for entry in std::fs::read_dir(dir).map_err(|e| format!("{dir}: {e}"))? {
+            let path = entry.map_err(|e| e.to_string())?.path();
+            if path.extension().is_some_and(|e| e == "json") {
+                match load(&path)? {
+                    Some(state) => files.push((state.world.step, path)),
+                    None => eprintln!("{}: not a checkpoint, skipped", path.display()),
+                }
             }
-            let state = actinet::checkpoint::decode(&bytes, &path).map_err(|e| e.to_string())?;
-            files.push((state.world.step, path, state));
         }
     }
-    files.sort_by_key(|f| f.0);
+    files.sort();
+    files.dedup_by_key(|f| f.0);
     if files.is_empty() {
-        return Err(format!("{dir}: no checkpoint (*.json) files"));
+        return Err(format!("{}: no checkpoint (*.json) files", dirs.join(", ")));
     }
     println!("step,t_s,filaments,vertices,s_per_step,us_per_vertex_step,solves_per_step,cg_iterations_per_step");
     let mut points = Vec::new();
-    for (step, path, state) in files {
+    for (step, path) in files {
+        let state = load(&path)?.ok_or(format!("{}: not a checkpoint", path.display()))?;
         let (scene, _) =
             Scene::from_toml_with_overrides(&state.scene_toml, "scene.toml", overrides)
                 .map_err(|e| format!("{}: {e}", path.display()))?;
