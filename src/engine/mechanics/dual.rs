@@ -533,45 +533,18 @@ impl ContactSpace {
             half_groups: self.half_groups,
         };
         let pool = pool.filter(|_| self.columns.len() >= MIN_PARALLEL_COLUMNS);
-        let (touched, term_start, terms) = (&self.touched, &self.term_start, &self.terms);
-        // the full system's residual −G·K·r gathered per touched vertex, over half h of them:
-        // its squared norm and whether every coordinate is within the Brownian bound; an
-        // incomplete measure stops once this half alone exceeds both criteria (the solve cannot
-        // have converged), which most iterations know after a few vertices
-        // (the judge's own expression on a prefix of the half's sum, which the total can
-        // only exceed, so the decision is the complete measure's, bit for bit)
-        let limit = (stop.tolerance * stop.rhs_norm).powi(2);
-        let exceeds = |sum: f64| {
-            sum > limit && stop.rhs_norm > 0.0 && sum.sqrt() / stop.rhs_norm > stop.tolerance
+        let gather = ResidualGather {
+            touched: &self.touched,
+            term_start: &self.term_start,
+            terms: &self.terms,
+            stop,
         };
         let measure = |h: usize, r: &[f64], complete: bool| {
-            let half = touched.len() / 2;
-            let range = [0..half, half..touched.len()][h].clone();
-            let mut sum = 0.0;
-            let mut within = stop.bound > 0.0;
-            for i in range {
-                if !complete && !within && exceeds(sum) {
-                    break;
-                }
-                let e: Vector3<f64> = terms[term_start[i] as usize..term_start[i + 1] as usize]
-                    .iter()
-                    .fold(Vector3::zeros(), |e, (c, kg)| e - kg * r[*c as usize]);
-                sum += e.norm_squared();
-                if within {
-                    let m = stop.mobility[3 * touched[i] as usize];
-                    within = e.iter().all(|x| (x * m).abs() <= stop.bound);
-                }
-            }
-            (sum, within)
+            let half = gather.touched.len() / 2;
+            let range = [0..half, half..gather.touched.len()][h].clone();
+            gather.measure(range, r, complete)
         };
-        let judge = |sum: f64, within: bool| {
-            let rel = if stop.rhs_norm > 0.0 {
-                sum.sqrt() / stop.rhs_norm
-            } else {
-                0.0
-            };
-            (rel, rel <= stop.tolerance || within)
-        };
+        let judge = |sum: f64, within: bool| gather.judge(sum, within);
         let criterion = Criterion {
             measure,
             judge,
@@ -624,6 +597,58 @@ impl ContactSpace {
             },
             |()| {},
         );
+    }
+}
+
+/// The stopping test of the contact-space CG: the full system's residual −G·K·r_S gathered
+/// per touched vertex (CSR `term_start` over `terms`, the terms k_c·g_c(v) of the columns at
+/// each vertex), judged against the bounds of `stop`.
+struct ResidualGather<'a> {
+    touched: &'a [u32],
+    term_start: &'a [u32],
+    terms: &'a [(u32, Vector3<f64>)],
+    stop: Stop<'a>,
+}
+
+impl ResidualGather<'_> {
+    /// Over the touched vertices `range`: the squared norm of the residual and whether every
+    /// coordinate, as a displacement, is within the Brownian bound. An incomplete measure stops
+    /// once its part alone exceeds both criteria (the solve cannot have converged), which most
+    /// iterations know after a few vertices: it tests [`ResidualGather::judge`]'s own
+    /// expression on a prefix of the sum, which the complete sum can only exceed, so the
+    /// decision is the complete measure's, bit for bit.
+    fn measure(&self, range: std::ops::Range<usize>, r: &[f64], complete: bool) -> (f64, bool) {
+        let stop = &self.stop;
+        let limit = (stop.tolerance * stop.rhs_norm).powi(2);
+        let exceeds = |sum: f64| sum > limit && !self.judge(sum, false).1;
+        let mut sum = 0.0;
+        let mut within = stop.bound > 0.0;
+        for i in range {
+            if !complete && !within && exceeds(sum) {
+                break;
+            }
+            let terms = &self.terms[self.term_start[i] as usize..self.term_start[i + 1] as usize];
+            let e: Vector3<f64> = terms
+                .iter()
+                .fold(Vector3::zeros(), |e, (c, kg)| e - kg * r[*c as usize]);
+            sum += e.norm_squared();
+            if within {
+                let m = stop.mobility[3 * self.touched[i] as usize];
+                within = e.iter().all(|x| (x * m).abs() <= stop.bound);
+            }
+        }
+        (sum, within)
+    }
+
+    /// The relative residual ‖b − A·Δx‖₂/‖b‖₂ of a squared norm `sum`, and whether the solve
+    /// has converged (that, or `within` the Brownian bound everywhere).
+    fn judge(&self, sum: f64, within: bool) -> (f64, bool) {
+        let rel = if self.stop.rhs_norm > 0.0 {
+            sum.sqrt() / self.stop.rhs_norm
+        } else {
+            0.0
+        };
+        (rel, rel <= self.stop.tolerance || within)
     }
 }
 
@@ -799,4 +824,69 @@ fn dense_solve(l: &[f64], x: &mut [f64]) {
 #[inline]
 fn dot_from(a: &[f64], b: &[f64], from: usize) -> f64 {
     a[from..].iter().zip(&b[from..]).map(|(x, y)| x * y).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use rand_core::{Rng, SeedableRng};
+
+    proptest! {
+        /// The stopping test's early exit never changes a decision: for random residuals,
+        /// terms and bounds, the two halves measured incompletely are judged as the complete
+        /// measures are, and a converged judgement always comes from the complete sums.
+        #[test]
+        fn an_incomplete_measure_decides_as_the_complete_one(
+            seed in any::<u64>(),
+            vertices in 1usize..40,
+            columns in 1usize..30,
+            tolerance_exp in -8i32..0,
+            residual_exp in -8i32..2,
+            bound in prop_oneof![Just(0.0), 1e-4..10.0f64],
+        ) {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let mut uniform = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+            let touched: Vec<u32> = (0..vertices as u32).collect();
+            let mut term_start = vec![0u32];
+            let mut terms = Vec::new();
+            for _ in 0..vertices {
+                for _ in 0..1 + (4.0 * uniform()) as usize {
+                    let kg = Vector3::new(uniform(), uniform(), uniform()) * 2.0
+                        - Vector3::repeat(1.0);
+                    let column = ((columns as f64 * uniform()) as usize).min(columns - 1);
+                    terms.push((column as u32, kg));
+                }
+                term_start.push(terms.len() as u32);
+            }
+            let scale = 10f64.powi(residual_exp);
+            let r: Vec<f64> = (0..columns).map(|_| scale * (2.0 * uniform() - 1.0)).collect();
+            let mobility: Vec<f64> = (0..3 * vertices).map(|_| 0.5 + 1.5 * uniform()).collect();
+            let gather = ResidualGather {
+                touched: &touched,
+                term_start: &term_start,
+                terms: &terms,
+                stop: Stop {
+                    tolerance: 10f64.powi(tolerance_exp),
+                    rhs_norm: 1.0,
+                    mobility: &mobility,
+                    bound: bound * scale,
+                    max_iterations: 1,
+                },
+            };
+            let half = vertices / 2;
+            let judged = |complete: bool| {
+                let (s0, w0) = gather.measure(0..half, &r, complete);
+                let (s1, w1) = gather.measure(half..vertices, &r, complete);
+                (gather.judge(s0 + s1, w0 && w1), s0, s1)
+            };
+            let ((rel, done), s0, s1) = judged(true);
+            let ((rel_early, done_early), e0, e1) = judged(false);
+            prop_assert_eq!(done, done_early);
+            if done {
+                prop_assert_eq!(rel.to_bits(), rel_early.to_bits());
+                prop_assert_eq!((s0.to_bits(), s1.to_bits()), (e0.to_bits(), e1.to_bits()));
+            }
+        }
+    }
 }
