@@ -30,6 +30,7 @@ use super::{run_jobs, split_lengths, Block};
 use crate::engine::coupling::{Coupling, CouplingKind};
 use crate::solver::cg::CgInfo;
 use nalgebra::Vector3;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// One column of G.
 #[derive(Debug, Clone, Copy)]
@@ -94,6 +95,8 @@ pub(super) struct ContactSpace {
     group_start: Vec<u32>,
     group_offset: Vec<usize>,
     group_factor: Vec<f64>,
+    /// Each group's diagonal block itself (row-major, both triangles, at `group_offset`).
+    group_block: Vec<f64>,
     rhs: Vec<f64>,
     /// Column forces μ (pN, or pN·µm for an angle).
     mu: Vec<f64>,
@@ -448,6 +451,7 @@ impl ContactSpace {
     fn factor_groups(&mut self) {
         self.group_offset.clear();
         self.group_factor.clear();
+        self.group_block.clear();
         self.row_split.clear();
         for g in 0..self.group_start.len() - 1 {
             let (a, b) = (
@@ -470,6 +474,13 @@ impl ContactSpace {
                 }
             }
             let l = &mut self.group_factor[off..off + m * m];
+            self.group_block.extend_from_slice(l);
+            let block = &mut self.group_block[off..off + m * m];
+            for i in 0..m {
+                for j in 0..i {
+                    block[j * m + i] = block[i * m + j];
+                }
+            }
             if m == 1 {
                 // a single contact: store 1/S_cc
                 l[0] = 1.0 / l[0];
@@ -509,6 +520,25 @@ impl ContactSpace {
         }
     }
 
+    /// S and its preconditioner, with the columns' classes, for the team's solve.
+    fn split(&self, relaxation: f64) -> Split<'_> {
+        Split {
+            lower: Lower {
+                start: &self.row_start,
+                split: &self.row_split,
+                column: &self.row_column,
+                value: &self.row_value,
+                groups: &self.group_start,
+                offsets: &self.group_offset,
+                inverses: &self.group_factor,
+                blocks: &self.group_block,
+                relaxation,
+            },
+            half_columns: self.half_columns,
+            half_groups: self.half_groups,
+        }
+    }
+
     /// Solves S·μ = rhs from the warm start, stopping on the full system's residual; on two
     /// threads when `pool` has them and there are enough columns (module `team`: the same
     /// arithmetic as on one).
@@ -518,20 +548,10 @@ impl ContactSpace {
         relaxation: f64,
         pool: Option<&rayon::ThreadPool>,
     ) -> CgInfo {
-        let split = Split {
-            lower: Lower {
-                start: &self.row_start,
-                split: &self.row_split,
-                column: &self.row_column,
-                value: &self.row_value,
-                groups: &self.group_start,
-                offsets: &self.group_offset,
-                inverses: &self.group_factor,
-                relaxation,
-            },
-            half_columns: self.half_columns,
-            half_groups: self.half_groups,
-        };
+        // the iterate and the workspace leave `self` for the solve (moved, not copied)
+        let (mut mu, mut workspace) =
+            (std::mem::take(&mut self.mu), std::mem::take(&mut self.team));
+        let split = self.split(relaxation);
         let pool = pool.filter(|_| self.columns.len() >= MIN_PARALLEL_COLUMNS);
         let gather = ResidualGather {
             touched: &self.touched,
@@ -539,10 +559,17 @@ impl ContactSpace {
             terms: &self.terms,
             stop,
         };
-        let measure = |h: usize, r: &[f64], complete: bool| {
+        // per half, where its next scan of the residual starts
+        let resume = [AtomicUsize::new(0), AtomicUsize::new(0)];
+        let measure = |h: usize, r: &team::Residual<'_>, complete: bool| {
             let half = gather.touched.len() / 2;
             let range = [0..half, half..gather.touched.len()][h].clone();
-            gather.measure(range, r, complete)
+            let from = resume[h]
+                .load(Ordering::Relaxed)
+                .clamp(range.start, range.end);
+            let (sum, within, violator) = gather.measure(range, |c| r.at(c), complete, from);
+            resume[h].store(violator, Ordering::Relaxed);
+            (sum, within)
         };
         let judge = |sum: f64, within: bool| gather.judge(sum, within);
         let criterion = Criterion {
@@ -550,14 +577,8 @@ impl ContactSpace {
             judge,
             max_iterations: stop.max_iterations,
         };
-        let info = team::solve(
-            split,
-            &self.rhs,
-            &mut self.mu,
-            &mut self.team,
-            &criterion,
-            pool,
-        );
+        let info = team::solve(split, &self.rhs, &mut mu, &mut workspace, &criterion, pool);
+        (self.mu, self.team) = (mu, workspace);
         for (col, &mu) in self.columns.iter().zip(&self.mu) {
             self.coupling_mu[col.coupling as usize][col.axis as usize] = mu;
         }
@@ -617,27 +638,41 @@ impl ResidualGather<'_> {
     /// iterations know after a few vertices: it tests [`ResidualGather::judge`]'s own
     /// expression on a prefix of the sum, which the complete sum can only exceed, so the
     /// decision is the complete measure's, bit for bit.
-    fn measure(&self, range: std::ops::Range<usize>, r: &[f64], complete: bool) -> (f64, bool) {
+    /// `r(c)` is entry c of the residual of S. The scan starts at vertex `from` of the range
+    /// and wraps around; it also returns the first vertex found outside the bound (`from` if
+    /// none), where the next iteration's scan starts: the slow modes of the iteration keep
+    /// their place, so the vertex that rules one iterate unconverged usually rules the next.
+    fn measure(
+        &self,
+        range: std::ops::Range<usize>,
+        r: impl Fn(usize) -> f64,
+        complete: bool,
+        from: usize,
+    ) -> (f64, bool, usize) {
         let stop = &self.stop;
         let limit = (stop.tolerance * stop.rhs_norm).powi(2);
         let exceeds = |sum: f64| sum > limit && !self.judge(sum, false).1;
         let mut sum = 0.0;
         let mut within = stop.bound > 0.0;
-        for i in range {
+        let mut violator = from;
+        for i in (from..range.end).chain(range.start..from) {
             if !complete && !within && exceeds(sum) {
                 break;
             }
             let terms = &self.terms[self.term_start[i] as usize..self.term_start[i + 1] as usize];
             let e: Vector3<f64> = terms
                 .iter()
-                .fold(Vector3::zeros(), |e, (c, kg)| e - kg * r[*c as usize]);
+                .fold(Vector3::zeros(), |e, (c, kg)| e - kg * r(*c as usize));
             sum += e.norm_squared();
             if within {
                 let m = stop.mobility[3 * self.touched[i] as usize];
                 within = e.iter().all(|x| (x * m).abs() <= stop.bound);
+                if !within {
+                    violator = i;
+                }
             }
         }
-        (sum, within)
+        (sum, within, violator)
     }
 
     /// The relative residual ‖b − A·Δx‖₂/‖b‖₂ of a squared norm `sum`, and whether the solve
@@ -671,6 +706,8 @@ pub(super) struct Lower<'a> {
     groups: &'a [u32],
     offsets: &'a [usize],
     inverses: &'a [f64],
+    /// The diagonal blocks themselves (D).
+    blocks: &'a [f64],
     /// ω: the sweeps scale the other groups' terms by it (block SSOR; 1 = Gauss–Seidel).
     relaxation: f64,
 }
@@ -707,7 +744,46 @@ impl Lower<'_> {
         }
     }
 
-    /// Forward sweep (D + L)·z = r over the groups in `groups`, given z of the earlier ones.
+    /// ω of the sweeps.
+    pub(super) fn relaxation(&self) -> f64 {
+        self.relaxation
+    }
+
+    /// (L·x)_c: row c's entries in earlier groups times x.
+    pub(super) fn below_group(&self, c: usize, x: &[f64]) -> f64 {
+        let (ra, rs) = (self.start[c] as usize, self.split[c] as usize);
+        self.column[ra..rs]
+            .iter()
+            .zip(&self.value[ra..rs])
+            .map(|(&d, &v)| v * x[d as usize])
+            .sum()
+    }
+
+    /// y = D·x over the groups in `groups` (both slices start at column `base`).
+    pub(super) fn block_product(
+        &self,
+        groups: std::ops::Range<usize>,
+        x: &[f64],
+        y: &mut [f64],
+        base: usize,
+        spill: &mut Vec<f64>,
+    ) {
+        for g in groups {
+            let (a, b) = (self.groups[g] as usize, self.groups[g + 1] as usize);
+            let block = &self.blocks[self.offsets[g]..];
+            if b - a == 1 {
+                // a single column (most pairs of filaments touch once)
+                y[a - base] = block[0] * x[a - base];
+                continue;
+            }
+            let range = a - base..b - base;
+            y[range.clone()].copy_from_slice(&x[range.clone()]);
+            apply_inverse(block, &mut y[range], spill);
+        }
+    }
+
+    /// Forward sweep (D + ω·L)·z = r over the groups in `groups`, given z of the earlier ones
+    /// (r and z start at column `base`).
     pub(super) fn forward(
         &self,
         groups: std::ops::Range<usize>,
@@ -720,7 +796,7 @@ impl Lower<'_> {
             let (a, b) = (self.groups[g] as usize, self.groups[g + 1] as usize);
             for c in a..b {
                 let (ra, rs) = (self.start[c] as usize, self.split[c] as usize);
-                let mut s = r[c];
+                let mut s = r[c - base];
                 for (&d, &v) in self.column[ra..rs].iter().zip(&self.value[ra..rs]) {
                     s -= self.relaxation * v * z[d as usize - base];
                 }
@@ -734,39 +810,44 @@ impl Lower<'_> {
         }
     }
 
-    /// Backward sweep (D + Lᵀ)·z = D·y over the groups in `groups`, last first: once a
-    /// group's z is final, its rows' entries below the group carry it into `later`, the sums
-    /// of the earlier groups.
+    /// Backward sweep (D + ω·Lᵀ)·t = p over the groups in `groups`, last first (p, t, `later`
+    /// and w start at column `base`): once a group's t is final, its rows' entries below the
+    /// group carry ω·L·t into `later`, the sums of the earlier groups. It also sets the
+    /// forward sweep's input w = p/ω − (2 − ω)/ω·D·t of Eisenstat's form, with D·t = p − ω·Lᵀ·t
+    /// read off the sweep.
     pub(super) fn backward(
         &self,
         groups: std::ops::Range<usize>,
-        z: &mut [f64],
+        p: &[f64],
+        t: &mut [f64],
         later: &mut [f64],
+        w: &mut [f64],
         base: usize,
-        t: &mut Vec<f64>,
         spill: &mut Vec<f64>,
     ) {
+        let omega = self.relaxation;
+        let (inverse_omega, diagonal_weight) = (1.0 / omega, (2.0 - omega) / omega);
         for g in groups.rev() {
             let (a, b) = (self.groups[g] as usize, self.groups[g + 1] as usize);
+            let inverse = &self.inverses[self.offsets[g]..];
+            for c in a - base..b - base {
+                let dt = p[c] - later[c];
+                t[c] = dt;
+                w[c] = p[c] * inverse_omega - diagonal_weight * dt;
+            }
             if b - a == 1 {
-                // a single column (most pairs of filaments touch once): no block product
-                z[a - base] -= later[a - base] * self.inverses[self.offsets[g]];
+                t[a - base] *= inverse[0];
             } else {
-                t.clear();
-                t.extend_from_slice(&later[a - base..b - base]);
-                apply_inverse(&self.inverses[self.offsets[g]..], t, spill);
-                for (zc, tc) in z[a - base..b - base].iter_mut().zip(t.iter()) {
-                    *zc -= tc;
-                }
+                apply_inverse(inverse, &mut t[a - base..b - base], spill);
             }
             // each row's entries last first: the nearest earlier groups, which the sweep
             // needs next, are served first, and the sweep reads memory in one direction
             // (every entry reaches a different column, so the sums are unchanged)
             for c in a..b {
                 let (ra, rs) = (self.start[c] as usize, self.split[c] as usize);
-                let wz = self.relaxation * z[c - base];
+                let wt = self.relaxation * t[c - base];
                 for (&d, &v) in self.column[ra..rs].iter().zip(&self.value[ra..rs]).rev() {
-                    later[d as usize - base] += v * wz;
+                    later[d as usize - base] += v * wt;
                 }
             }
         }
@@ -832,9 +913,189 @@ mod tests {
     use proptest::prelude::*;
     use rand_core::{Rng, SeedableRng};
 
+    /// A contact space holding the dense symmetric `s` (n × n) with preconditioner groups of
+    /// the given sizes, the first `halves` columns and groups in the two interiors.
+    fn space_of(s: &[f64], n: usize, sizes: &[usize], halves: [(usize, usize); 2]) -> ContactSpace {
+        let mut space = ContactSpace::default();
+        space.row_start.push(0);
+        for c in 0..n {
+            for d in 0..=c {
+                if s[c * n + d] != 0.0 || d == c {
+                    space.row_column.push(d as u32);
+                    space.row_value.push(s[c * n + d]);
+                }
+            }
+            space.row_start.push(space.row_column.len() as u32);
+        }
+        space.group_start.push(0);
+        for &m in sizes {
+            let last = *space.group_start.last().unwrap();
+            space.group_start.push(last + m as u32);
+        }
+        space.half_columns = [halves[0].0, halves[1].0];
+        space.half_groups = [halves[0].1, halves[1].1];
+        space.factor_groups();
+        space
+    }
+
+    /// The same PCG written out with the explicit SSOR preconditioner M = E·D⁻¹·Eᵀ,
+    /// E = D + ω·L (dense): iterations to ‖b − S·x‖₂ ≤ tol·‖b‖₂ from x, and the solution.
+    fn explicit_pcg(
+        s: &[f64],
+        n: usize,
+        groups: &[u32],
+        omega: f64,
+        b: &[f64],
+        x0: &[f64],
+        tol: f64,
+    ) -> (u32, Vec<f64>) {
+        let group_of = |c: usize| groups.partition_point(|&g| g as usize <= c) - 1;
+        let mut e = vec![0.0; n * n];
+        let mut d = vec![0.0; n * n];
+        for c in 0..n {
+            for k in 0..n {
+                if group_of(c) == group_of(k) {
+                    d[c * n + k] = s[c * n + k];
+                    e[c * n + k] = s[c * n + k];
+                } else if k < c {
+                    e[c * n + k] = omega * s[c * n + k];
+                }
+            }
+        }
+        let solve = |a: &[f64], rhs: &[f64]| {
+            let m = nalgebra::DMatrix::from_row_slice(n, n, a);
+            m.lu()
+                .solve(&nalgebra::DVector::from_column_slice(rhs))
+                .unwrap()
+        };
+        let et: Vec<f64> = (0..n * n).map(|i| e[(i % n) * n + i / n]).collect();
+        let precondition = |r: &[f64]| {
+            let y = solve(&e, r);
+            let dy = nalgebra::DMatrix::from_row_slice(n, n, &d) * y;
+            solve(&et, dy.as_slice()).as_slice().to_vec()
+        };
+        let sm = nalgebra::DMatrix::from_row_slice(n, n, s);
+        let mut x = nalgebra::DVector::from_column_slice(x0);
+        let bv = nalgebra::DVector::from_column_slice(b);
+        let mut r = &bv - &sm * &x;
+        let mut z = nalgebra::DVector::from_vec(precondition(r.as_slice()));
+        let mut p = z.clone();
+        let mut rz = r.dot(&z);
+        for it in 1..=1000 {
+            let q = &sm * &p;
+            let alpha = rz / p.dot(&q);
+            x += alpha * &p;
+            r -= alpha * &q;
+            if r.norm() <= tol * bv.norm() {
+                return (it, x.as_slice().to_vec());
+            }
+            z = nalgebra::DVector::from_vec(precondition(r.as_slice()));
+            let rz_new = r.dot(&z);
+            p = &z + (rz_new / rz) * &p;
+            rz = rz_new;
+        }
+        (u32::MAX, x.as_slice().to_vec())
+    }
+
     proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// The team's CG (Eisenstat's form, no product with S) takes the iterations of the CG
+        /// preconditioned explicitly by M = E·D⁻¹·Eᵀ and solves S·x = b, from a zero or a
+        /// warm start, for any ω in (0, 2); its reported residual is the true one; and two
+        /// threads give the bits of one. S: random sparse SPD with two interiors that do not
+        /// couple and an interface, groups of 1–3 columns.
+        #[test]
+        fn the_eisenstat_cg_has_the_iterates_of_the_explicit_ssor_cg(
+            seed in any::<u64>(),
+            omega in 0.2..1.8f64,
+            warm in any::<bool>(),
+        ) {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let mut uniform = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+            // classes: interior 0, interior 1, interface, as groups of 1–3 columns
+            let mut sizes = Vec::new();
+            let mut halves = [(0, 0); 2];
+            let mut class = Vec::new();
+            for (k, count) in [(0usize, 6usize), (1, 6), (2, 4)] {
+                for _ in 0..count {
+                    let m = 1 + (3.0 * uniform()) as usize % 3;
+                    sizes.push(m);
+                    class.extend(std::iter::repeat_n(k, m));
+                    if k < 2 {
+                        halves[k].0 += m;
+                        halves[k].1 += 1;
+                    }
+                }
+            }
+            let n = class.len();
+            // S = K⁻¹-like diagonal + Gᵀ·G with sparse G whose rows never join the interiors
+            let mut g = vec![0.0; 3 * n * n];
+            for row in 0..3 * n {
+                let pick = |u: f64| ((u * n as f64) as usize).min(n - 1);
+                let (a, b) = (pick(uniform()), pick(uniform()));
+                if class[a] + class[b] == 1 {
+                    continue;
+                }
+                g[row * n + a] = 2.0 * uniform() - 1.0;
+                g[row * n + b] += 2.0 * uniform() - 1.0;
+            }
+            let mut s = vec![0.0; n * n];
+            for c in 0..n {
+                s[c * n + c] = 0.05 + uniform();
+                for d in 0..n {
+                    s[c * n + d] += (0..3 * n).map(|r| g[r * n + c] * g[r * n + d]).sum::<f64>();
+                }
+            }
+            let space = space_of(&s, n, &sizes, halves);
+            let b: Vec<f64> = (0..n).map(|_| 2.0 * uniform() - 1.0).collect();
+            let x0: Vec<f64> = (0..n).map(|_| if warm { uniform() - 0.5 } else { 0.0 }).collect();
+            let tol = 1e-10;
+            let b_norm = b.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let criterion = Criterion {
+                measure: |h: usize, r: &team::Residual<'_>, _: bool| {
+                    let range = [0..n / 2, n / 2..n][h].clone();
+                    (range.map(|c| r.at(c) * r.at(c)).sum::<f64>(), false)
+                },
+                judge: |sum: f64, _: bool| {
+                    let rel = sum.sqrt() / b_norm;
+                    (rel, rel <= tol)
+                },
+                max_iterations: 1000,
+            };
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+            let mut runs = Vec::new();
+            for threads in [None, Some(&pool)] {
+                let mut x = x0.clone();
+                let mut ws = team::Workspace::default();
+                let info = team::solve(space.split(omega), &b, &mut x, &mut ws, &criterion, threads);
+                runs.push((info, x));
+            }
+            let (info, x) = &runs[0];
+            prop_assert!(info.converged);
+            let (explicit_iterations, explicit_x) =
+                explicit_pcg(&s, n, &space.group_start, omega, &b, &x0, tol);
+            prop_assert!(
+                info.iterations.abs_diff(explicit_iterations) <= 1,
+                "{} iterations, explicit {}", info.iterations, explicit_iterations
+            );
+            let true_residual = (0..n)
+                .map(|c| b[c] - (0..n).map(|d| s[c * n + d] * x[d]).sum::<f64>())
+                .map(|r| r * r)
+                .sum::<f64>()
+                .sqrt()
+                / b_norm;
+            prop_assert!(true_residual <= 1.01 * tol, "true residual {true_residual:e}");
+            prop_assert!((true_residual - info.relative_residual).abs() <= 1e-3 * tol);
+            for (a, e) in x.iter().zip(&explicit_x) {
+                prop_assert!((a - e).abs() <= 1e-7 * (1.0 + e.abs()), "{a} vs {e}");
+            }
+            prop_assert_eq!(runs[0].0.iterations, runs[1].0.iterations);
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(bits(&runs[0].1), bits(&runs[1].1));
+        }
+
         /// The stopping test's early exit never changes a decision: for random residuals,
-        /// terms and bounds, the two halves measured incompletely are judged as the complete
+        /// terms, bounds and starting vertices, the two halves measured incompletely are judged as the complete
         /// measures are, and a converged judgement always comes from the complete sums.
         #[test]
         fn an_incomplete_measure_decides_as_the_complete_one(
@@ -844,6 +1105,7 @@ mod tests {
             tolerance_exp in -8i32..0,
             residual_exp in -8i32..2,
             bound in prop_oneof![Just(0.0), 1e-4..10.0f64],
+            start in 0.0..1.0f64,
         ) {
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             let mut uniform = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
@@ -875,9 +1137,13 @@ mod tests {
                 },
             };
             let half = vertices / 2;
+            let from = [
+                (start * half as f64) as usize,
+                half + (start * (vertices - half) as f64) as usize,
+            ];
             let judged = |complete: bool| {
-                let (s0, w0) = gather.measure(0..half, &r, complete);
-                let (s1, w1) = gather.measure(half..vertices, &r, complete);
+                let (s0, w0, _) = gather.measure(0..half, |c| r[c], complete, from[0]);
+                let (s1, w1, _) = gather.measure(half..vertices, |c| r[c], complete, from[1]);
                 (gather.judge(s0 + s1, w0 && w1), s0, s1)
             };
             let ((rel, done), s0, s1) = judged(true);

@@ -13,6 +13,7 @@
 
 use super::dual::Lower;
 use crate::solver::cg::CgInfo;
+use std::cell::Cell;
 use std::ops::Range;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
@@ -36,6 +37,14 @@ impl Split<'_> {
         [0..n0, n0..n0 + n1, n0 + n1..self.columns()][h].clone()
     }
 
+    /// The groups of the columns of [`Split::owned`].
+    fn owned_groups(&self, h: usize) -> [Range<usize>; 2] {
+        match h {
+            0 => [self.class_groups(0), self.class_groups(2)],
+            _ => [self.class_groups(1), 0..0],
+        }
+    }
+
     fn class_groups(&self, h: usize) -> Range<usize> {
         let [g0, g1] = self.half_groups;
         [0..g0, g0..g0 + g1, g0 + g1..self.lower.groups()][h].clone()
@@ -55,14 +64,64 @@ impl Split<'_> {
 /// Vectors of the iteration, kept from solve to solve.
 #[derive(Debug, Default)]
 pub(super) struct Workspace {
-    r: Vec<f64>,
-    z: Vec<f64>,
+    /// The transformed residual r̃ = E⁻¹·r, its preconditioned z̃ = D·r̃ and direction p̃.
+    rt: Vec<f64>,
+    zt: Vec<f64>,
+    pt: Vec<f64>,
+    /// The direction in the space of S, p = E⁻ᵀ·p̃, and the product q = Ẽ·p̃.
     p: Vec<f64>,
     q: Vec<f64>,
+    /// Right-hand side of the forward sweep; holds the untransformed residual at the start.
+    w: Vec<f64>,
+    /// The backward sweep's sums for the earlier groups.
     later: Vec<f64>,
-    /// Per half, the backward sweep's group sums and the block products' scratch.
-    t: [Vec<f64>; 2],
+    /// Per half, the block products' scratch and the residual entries computed by the
+    /// stopping test in the current iteration (with the iteration that computed each).
     spill: [Vec<f64>; 2],
+    cache: [Vec<f64>; 2],
+    stamp: [Vec<u32>; 2],
+}
+
+/// The residual r = b − S·μ of the current iterate, entry by entry, for the stopping test.
+pub(super) enum Residual<'a> {
+    /// Stored as it is (the start of the solve).
+    Plain(&'a [f64]),
+    /// From the transformed residual: r = E·r̃ = z̃ + ω·L·r̃, each entry computed on first use
+    /// in the iteration and kept in `cache` (the test reads an entry once per vertex of its
+    /// column, and most iterations read only a few).
+    Transformed {
+        lower: Lower<'a>,
+        rt: &'a [f64],
+        zt: &'a [f64],
+        cache: &'a [Cell<f64>],
+        stamp: &'a [Cell<u32>],
+        iteration: u32,
+    },
+}
+
+impl Residual<'_> {
+    /// Entry `c` of the residual.
+    pub(super) fn at(&self, c: usize) -> f64 {
+        match self {
+            Residual::Plain(r) => r[c],
+            Residual::Transformed {
+                lower,
+                rt,
+                zt,
+                cache,
+                stamp,
+                iteration,
+            } => {
+                if stamp[c].get() == *iteration {
+                    return cache[c].get();
+                }
+                let r = zt[c] + lower.relaxation() * lower.below_group(c, rt);
+                cache[c].set(r);
+                stamp[c].set(*iteration);
+                r
+            }
+        }
+    }
 }
 
 /// How the iteration stops: `measure(h, r, complete)` gives half `h`'s part (a sum of squares
@@ -76,8 +135,16 @@ pub(super) struct Criterion<M, J> {
     pub max_iterations: u32,
 }
 
-/// Solves S·x = b from the warm start x with the symmetric block Gauss–Seidel preconditioner,
-/// on two workers of `pool` (which must have at least two), or on the calling thread.
+/// Solves S·x = b from the warm start x by conjugate gradient preconditioned with the
+/// symmetric block Gauss–Seidel (SSOR) M = E·D⁻¹·Eᵀ, E = D + ω·L (D the groups' diagonal
+/// blocks, L the strictly lower part of S between groups), on two workers of `pool` (which
+/// must have at least two), or on the calling thread.
+///
+/// It runs in Eisenstat's form: CG on Ẽ = E⁻¹·S·E⁻ᵀ preconditioned by D, which has the
+/// same iterates as the preconditioned CG on S. Since S = (E + Eᵀ)/ω − (2 − ω)/ω·D,
+/// Ẽ·p̃ = p/ω + E⁻¹·(p̃/ω − (2 − ω)/ω·D·p) with p = E⁻ᵀ·p̃: one backward and one forward sweep
+/// per iteration, and no product with S. The iterate is kept in the space of S (x += α·p),
+/// and the stopping test reads the residual through [`Residual`].
 pub(super) fn solve<M, J>(
     split: Split<'_>,
     b: &[f64],
@@ -87,7 +154,7 @@ pub(super) fn solve<M, J>(
     pool: Option<&rayon::ThreadPool>,
 ) -> CgInfo
 where
-    M: Fn(usize, &[f64], bool) -> (f64, bool) + Sync,
+    M: Fn(usize, &Residual<'_>, bool) -> (f64, bool) + Sync,
     J: Fn(f64, bool) -> (f64, bool) + Sync,
 {
     let n = b.len();
@@ -100,21 +167,40 @@ where
             converged: true,
         };
     }
-    for v in [&mut ws.r, &mut ws.z, &mut ws.p, &mut ws.q, &mut ws.later] {
+    for v in [
+        &mut ws.rt,
+        &mut ws.zt,
+        &mut ws.pt,
+        &mut ws.p,
+        &mut ws.q,
+        &mut ws.w,
+        &mut ws.later,
+    ] {
         v.clear();
         v.resize(n, 0.0);
     }
-    let [t0, t1] = &mut ws.t;
+    for h in 0..2 {
+        ws.cache[h].clear();
+        ws.cache[h].resize(n, 0.0);
+        ws.stamp[h].clear();
+        ws.stamp[h].resize(n, 0);
+    }
+    let warm = x.iter().any(|&v| v != 0.0);
     let [s0, s1] = &mut ws.spill;
+    let [c0, c1] = &mut ws.cache;
+    let [t0, t1] = &mut ws.stamp;
     let shared = Vectors {
         x: Shared::new(x),
-        r: Shared::new(&mut ws.r),
-        z: Shared::new(&mut ws.z),
+        rt: Shared::new(&mut ws.rt),
+        zt: Shared::new(&mut ws.zt),
+        pt: Shared::new(&mut ws.pt),
         p: Shared::new(&mut ws.p),
         q: Shared::new(&mut ws.q),
+        w: Shared::new(&mut ws.w),
         later: Shared::new(&mut ws.later),
-        t: [Shared::of_vec(t0), Shared::of_vec(t1)],
-        spill: [Shared::of_vec(s0), Shared::of_vec(s1)],
+        spill: [SharedVec::of(s0), SharedVec::of(s1)],
+        cache: [SharedVec::of(c0), SharedVec::of(c1)],
+        stamp: [SharedVec::of(t0), SharedVec::of(t1)],
     };
     let sums = Sums::default();
     let Some(pool) = pool.filter(|p| p.current_num_threads() >= 2) else {
@@ -122,7 +208,7 @@ where
             barrier: None,
             me: 0,
         };
-        return iterate(&team, split, b, &shared, &sums, stop);
+        return iterate(&team, split, b, warm, &shared, &sums, stop);
     };
     // the two members run on the pool's workers (the caller waits): a worker that has just
     // finished the per-filament jobs is still awake to take the second member, and no third
@@ -136,7 +222,7 @@ where
             barrier: Some(&barrier),
             me,
         };
-        iterate(&team, split, b, &shared, &sums, stop)
+        iterate(&team, split, b, warm, &shared, &sums, stop)
     };
     let (info, theirs) = pool.install(|| rayon::join(|| member(0), || member(1)));
     debug_assert_eq!(info.iterations, theirs.iterations);
@@ -146,13 +232,16 @@ where
 /// The shared vectors of one solve.
 struct Vectors<'a> {
     x: Shared<'a>,
-    r: Shared<'a>,
-    z: Shared<'a>,
+    rt: Shared<'a>,
+    zt: Shared<'a>,
+    pt: Shared<'a>,
     p: Shared<'a>,
     q: Shared<'a>,
+    w: Shared<'a>,
     later: Shared<'a>,
-    t: [SharedVec<'a>; 2],
-    spill: [SharedVec<'a>; 2],
+    spill: [SharedVec<'a, f64>; 2],
+    cache: [SharedVec<'a, f64>; 2],
+    stamp: [SharedVec<'a, u32>; 2],
 }
 
 /// Partial sums of the two halves, per reduction.
@@ -175,107 +264,84 @@ fn total(slots: &[AtomicU64; 2]) -> f64 {
 }
 
 /// The conjugate gradient, run by every member of the team.
-fn iterate<M, J>(
+fn iterate<'a, M, J>(
     team: &Team<'_>,
-    split: Split<'_>,
+    split: Split<'a>,
     b: &[f64],
-    v: &Vectors<'_>,
+    warm: bool,
+    v: &Vectors<'a>,
     sums: &Sums,
     stop: &Criterion<M, J>,
 ) -> CgInfo
 where
-    M: Fn(usize, &[f64], bool) -> (f64, bool) + Sync,
+    M: Fn(usize, &Residual<'_>, bool) -> (f64, bool) + Sync,
     J: Fn(f64, bool) -> (f64, bool) + Sync,
 {
     // SAFETY (every block below): in each phase a member writes only the ranges that phase
-    // gives it (its half's class of columns or half of the vector; everything for the
+    // gives it (its half's class of columns, or the columns it owns; everything for the
     // interface, which the first member does while the other waits at the barrier), and
-    // reads only vectors that no member writes in that phase. Phases end at a barrier.
-    let apply = |from: Shared<'_>, to: Shared<'_>| {
-        team.halves(|h| unsafe {
-            let cols = split.class_columns(h);
-            let base = cols.start;
-            let y = to.write(cols.clone());
-            y.fill(0.0);
-            split.lower.multiply_rows(cols, from.read(), y, base);
-        });
-        team.lead(|| unsafe {
-            let cols = split.class_columns(2);
-            let y = to.write(0..to.len);
-            y[cols.clone()].fill(0.0);
-            split.lower.multiply_rows(cols, from.read(), y, 0);
-        });
-    };
-    let precondition = || {
-        team.halves(|h| unsafe {
-            let cols = split.class_columns(h);
-            let base = cols.start;
-            split.lower.forward(
-                split.class_groups(h),
-                v.r.read(),
-                v.z.write(cols),
-                base,
-                v.spill[h].get(),
-            );
-        });
-        team.lead(|| unsafe {
-            let (z, later) = (v.z.write(0..v.z.len), v.later.write(0..v.later.len));
-            let spill = v.spill[0].get();
-            split
-                .lower
-                .forward(split.class_groups(2), v.r.read(), z, 0, spill);
-            later.fill(0.0);
-            split
-                .lower
-                .backward(split.class_groups(2), z, later, 0, v.t[0].get(), spill);
-        });
-        team.halves(|h| unsafe {
-            let cols = split.class_columns(h);
-            let base = cols.start;
-            split.lower.backward(
-                split.class_groups(h),
-                v.z.write(cols.clone()),
-                v.later.write(cols),
-                base,
-                v.t[h].get(),
-                v.spill[h].get(),
-            );
-        });
-    };
-    let measure = |complete: bool| {
-        team.halves(|h| unsafe {
-            let (sum, within) = (stop.measure)(h, v.r.read(), complete);
+    // reads only what it writes or what no member writes in that phase. Phases end at a
+    // barrier.
+    let lower = split.lower;
+    let omega = lower.relaxation();
+    let inverse_omega = 1.0 / omega;
+    let measure = |residual: &dyn Fn(usize) -> Residual<'a>, complete: bool| {
+        team.halves(|h| {
+            let (sum, within) = (stop.measure)(h, &residual(h), complete);
             put(&sums.residual[h], sum);
             put(&sums.within[h], within as u8 as f64);
         });
         let within = total(&sums.within) == 2.0;
         (stop.judge)(total(&sums.residual), within)
     };
-    let dot = |a: Shared<'_>, c: Shared<'_>, slots: &[AtomicU64; 2]| {
-        team.halves(|h| unsafe {
-            let mut s = 0.0;
-            for range in split.owned(h) {
-                s += a.read()[range.clone()]
-                    .iter()
-                    .zip(&c.read()[range])
-                    .map(|(x, y)| x * y)
-                    .sum::<f64>();
+    let transformed = |iteration: u32| {
+        move |h: usize| unsafe {
+            Residual::Transformed {
+                lower,
+                rt: v.rt.read(),
+                zt: v.zt.read(),
+                cache: Cell::from_mut(v.cache[h].get().as_mut_slice()).as_slice_of_cells(),
+                stamp: Cell::from_mut(v.stamp[h].get().as_mut_slice()).as_slice_of_cells(),
+                iteration,
             }
-            put(&slots[h], s);
-        });
-        total(slots)
+        }
+    };
+    // z̃ = D·r̃ over member h's columns; returns its part of r̃·z̃
+    let precondition = |h: usize| unsafe {
+        let mut rz = 0.0;
+        for (cols, groups) in split.owned(h).into_iter().zip(split.owned_groups(h)) {
+            let rt = v.rt.slice(cols.clone());
+            let zt = v.zt.write(cols.clone());
+            lower.block_product(groups, rt, zt, cols.start, v.spill[h].get());
+            rz += rt.iter().zip(zt.iter()).map(|(a, b)| a * b).sum::<f64>();
+        }
+        rz
     };
 
-    apply(v.x, v.q);
+    // r = b − S·x (b itself from a zero start), kept in w for the test and the sweep
+    if warm {
+        team.halves(|h| unsafe {
+            let cols = split.class_columns(h);
+            let y = v.q.write(cols.clone());
+            y.fill(0.0);
+            lower.multiply_rows(cols.clone(), v.x.read(), y, cols.start);
+        });
+        team.lead(|| unsafe {
+            let cols = split.class_columns(2);
+            let y = v.q.write(0..v.q.len);
+            y[cols.clone()].fill(0.0);
+            lower.multiply_rows(cols, v.x.read(), y, 0);
+        });
+    }
     team.halves(|h| unsafe {
         for range in split.owned(h) {
-            let q = &v.q.read()[range.clone()];
-            for ((r, &bi), &qi) in v.r.write(range.clone()).iter_mut().zip(&b[range]).zip(q) {
-                *r = bi - qi;
+            let q = v.q.slice(range.clone());
+            for ((w, &bi), &qi) in v.w.write(range.clone()).iter_mut().zip(&b[range]).zip(q) {
+                *w = bi - qi;
             }
         }
     });
-    let (rel, done) = measure(false);
+    let (rel, done) = measure(&|_| Residual::Plain(unsafe { v.w.read() }), false);
     if done {
         return CgInfo {
             iterations: 0,
@@ -283,36 +349,95 @@ where
             converged: true,
         };
     }
-    precondition();
+    // r̃ = E⁻¹·r, z̃ = D·r̃
     team.halves(|h| unsafe {
-        for range in split.owned(h) {
-            v.p.write(range.clone()).copy_from_slice(&v.z.read()[range]);
-        }
+        let cols = split.class_columns(h);
+        let w = v.w.slice(cols.clone());
+        let rt = v.rt.write(cols.clone());
+        lower.forward(split.class_groups(h), w, rt, cols.start, v.spill[h].get());
     });
-    let mut rz = dot(v.r, v.z, &sums.rz);
+    team.lead(|| unsafe {
+        let rt = v.rt.write(0..v.rt.len);
+        lower.forward(split.class_groups(2), v.w.read(), rt, 0, v.spill[0].get());
+    });
+    team.halves(|h| put(&sums.rz[h], precondition(h)));
+    let mut rz = total(&sums.rz);
+    let mut beta = 0.0;
+    // for the columns of class h (the interface on the whole vectors): p̃ = z̃ + β·p̃ (β = 0
+    // the first time), p = E⁻ᵀ·p̃ (the sums for earlier groups in `later`, cleared once this
+    // class has read its own), then w = p̃/ω − (2 − ω)/ω·D·p, the forward sweep's input
+    let direction = |h: usize, beta: f64| unsafe {
+        let cols = split.class_columns(h);
+        let (base, whole) = if h == 2 {
+            (0, 0..v.p.len)
+        } else {
+            (cols.start, cols.clone())
+        };
+        let local = cols.start - base..cols.end - base;
+        let spill = v.spill[if h == 2 { 0 } else { h }].get();
+        let (pt, p, later) = (
+            v.pt.write(whole.clone()),
+            v.p.write(whole.clone()),
+            v.later.write(whole.clone()),
+        );
+        let zt = v.zt.slice(cols.clone());
+        for (pi, zi) in pt[local.clone()].iter_mut().zip(zt) {
+            *pi = zi + beta * *pi;
+        }
+        let w = v.w.write(whole);
+        lower.backward(split.class_groups(h), pt, p, later, w, base, spill);
+        later[local].fill(0.0);
+    };
     for it in 1..=stop.max_iterations {
-        apply(v.p, v.q);
-        let pq = dot(v.p, v.q, &sums.pq);
+        // q = Ẽ·p̃ = p/ω + E⁻¹·w: the interface's backward sweep first (it reaches the
+        // halves' sums), the halves' sweeps, the interface's forward sweep last
+        team.lead(|| direction(2, beta));
+        team.halves(|h| unsafe {
+            direction(h, beta);
+            let cols = split.class_columns(h);
+            let w = v.w.slice(cols.clone());
+            let q = v.q.write(cols.clone());
+            lower.forward(split.class_groups(h), w, q, cols.start, v.spill[h].get());
+        });
+        team.lead(|| unsafe {
+            let q = v.q.write(0..v.q.len);
+            lower.forward(split.class_groups(2), v.w.read(), q, 0, v.spill[0].get());
+        });
+        team.halves(|h| unsafe {
+            let mut pq = 0.0;
+            for range in split.owned(h) {
+                let (p, pt) = (v.p.slice(range.clone()), v.pt.slice(range.clone()));
+                for ((qi, pi), ti) in v.q.write(range).iter_mut().zip(p).zip(pt) {
+                    *qi += pi * inverse_omega;
+                    pq += ti * *qi;
+                }
+            }
+            put(&sums.pq[h], pq);
+        });
+        let pq = total(&sums.pq);
         if !(pq > 0.0) {
             return CgInfo {
                 iterations: it,
-                relative_residual: measure(true).0,
+                relative_residual: measure(&transformed(it), true).0,
                 converged: false,
             };
         }
         let alpha = rz / pq;
+        // x += α·p, r̃ −= α·q, z̃ = D·r̃
         team.halves(|h| unsafe {
             for range in split.owned(h) {
-                let (p, q) = (&v.p.read()[range.clone()], &v.q.read()[range.clone()]);
+                let (p, q) = (v.p.slice(range.clone()), v.q.slice(range.clone()));
                 for (xi, pi) in v.x.write(range.clone()).iter_mut().zip(p) {
                     *xi += alpha * pi;
                 }
-                for (ri, qi) in v.r.write(range).iter_mut().zip(q) {
+                for (ri, qi) in v.rt.write(range).iter_mut().zip(q) {
                     *ri -= alpha * qi;
                 }
             }
+            put(&sums.rz[h], precondition(h));
         });
-        let (rel, done) = measure(false);
+        let rz_new = total(&sums.rz);
+        let (rel, done) = measure(&transformed(it), false);
         if done {
             return CgInfo {
                 iterations: it,
@@ -320,22 +445,13 @@ where
                 converged: true,
             };
         }
-        precondition();
-        let rz_new = dot(v.r, v.z, &sums.rz);
-        let beta = rz_new / rz;
+        beta = rz_new / rz;
         rz = rz_new;
-        team.halves(|h| unsafe {
-            for range in split.owned(h) {
-                let z = &v.z.read()[range.clone()];
-                for (pi, zi) in v.p.write(range).iter_mut().zip(z) {
-                    *pi = zi + beta * *pi;
-                }
-            }
-        });
     }
+    let last = stop.max_iterations;
     CgInfo {
-        iterations: stop.max_iterations,
-        relative_residual: measure(true).0,
+        iterations: last,
+        relative_residual: measure(&transformed(last), true).0,
         converged: false,
     }
 }
@@ -443,13 +559,15 @@ impl<'a> Shared<'a> {
         }
     }
 
-    fn of_vec(v: &'a mut Vec<f64>) -> SharedVec<'a> {
-        SharedVec(v as *mut Vec<f64>, std::marker::PhantomData)
-    }
-
     /// SAFETY: no member writes this vector during the phase.
     unsafe fn read(&self) -> &'a [f64] {
         unsafe { std::slice::from_raw_parts(self.ptr, self.len) }
+    }
+
+    /// Entries `range`. SAFETY: no member writes them during the phase.
+    unsafe fn slice(&self, range: Range<usize>) -> &'a [f64] {
+        assert!(range.start <= range.end && range.end <= self.len);
+        unsafe { std::slice::from_raw_parts(self.ptr.add(range.start), range.len()) }
     }
 
     /// SAFETY: no other member reads or writes `range` during the phase.
@@ -460,17 +578,28 @@ impl<'a> Shared<'a> {
 }
 
 /// A scratch vector owned by one half (so by one member at a time).
-#[derive(Clone, Copy)]
-struct SharedVec<'a>(*mut Vec<f64>, std::marker::PhantomData<&'a mut Vec<f64>>);
+struct SharedVec<'a, T>(*mut Vec<T>, std::marker::PhantomData<&'a mut Vec<T>>);
+
+impl<T> Clone for SharedVec<'_, T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<T> Copy for SharedVec<'_, T> {}
 
 // SAFETY: each half's scratch is used only by the member doing that half (the interface
 // phase uses half 0's, on the member that does half 0).
-unsafe impl Send for SharedVec<'_> {}
-unsafe impl Sync for SharedVec<'_> {}
+unsafe impl<T: Send> Send for SharedVec<'_, T> {}
+unsafe impl<T: Send> Sync for SharedVec<'_, T> {}
 
-impl<'a> SharedVec<'a> {
+impl<'a, T> SharedVec<'a, T> {
+    fn of(v: &'a mut Vec<T>) -> Self {
+        SharedVec(v as *mut Vec<T>, std::marker::PhantomData)
+    }
+
     /// SAFETY: only the member doing this half uses it during the phase.
-    unsafe fn get(&self) -> &'a mut Vec<f64> {
+    unsafe fn get(&self) -> &'a mut Vec<T> {
         unsafe { &mut *self.0 }
     }
 }
