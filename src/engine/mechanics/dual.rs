@@ -33,7 +33,7 @@ use nalgebra::Vector3;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// One column of G.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 struct Column {
     coupling: u32,
     /// Cartesian component of an isotropic coupling; 0 for a rank-one coupling.
@@ -83,12 +83,12 @@ pub(super) struct ContactSpace {
     slot_start: Vec<u32>,
     slot_column: Vec<u32>,
     products: Vec<FilamentProducts>,
-    /// The lower triangle of S in CSR (row c: columns d ≤ c, ascending).
-    row_start: Vec<u32>,
+    /// The lower triangle of S in CSR (row c: columns d ≤ c, ascending) and the right-hand
+    /// side; the rows of the second thread's half while they are assembled.
+    rows: Rows,
+    upper_rows: Rows,
     /// Per row, the end of its entries outside its own group (those of the sweeps).
     row_split: Vec<u32>,
-    row_column: Vec<u32>,
-    row_value: Vec<f64>,
     /// The preconditioner's blocks: the columns of one pair of filaments (`group_start`, CSR
     /// over columns), each with the inverse of its diagonal block (row-major, at
     /// `group_offset`).
@@ -97,7 +97,6 @@ pub(super) struct ContactSpace {
     group_factor: Vec<f64>,
     /// Each group's diagonal block itself (row-major, both triangles, at `group_offset`).
     group_block: Vec<f64>,
-    rhs: Vec<f64>,
     /// Column forces μ (pN, or pN·µm for an angle).
     mu: Vec<f64>,
     /// μ of every coupling after the last solve, the warm start of the next one in the step.
@@ -110,11 +109,10 @@ pub(super) struct ContactSpace {
     /// Position of a vertex in `touched` while indexing (u32::MAX otherwise).
     vertex_position: Vec<u32>,
     team: team::Workspace,
-    /// Scratch, kept to reuse its storage: fill cursors of `index`, the dense inverse and
-    /// unit vector of `factor_groups`.
+    /// Scratch, kept to reuse its storage: fill cursors of `index`, and per thread the dense
+    /// inverse and unit vector of `factor_groups`.
     fill: Vec<u32>,
-    inverse: Vec<f64>,
-    unit: Vec<f64>,
+    group_scratch: [[Vec<f64>; 2]; 2],
     /// The columns are ordered in three classes (module doc): those coupling only filaments
     /// of side 0, only of side 1, and the interface. Columns and groups of the first two.
     half_columns: [usize; 2],
@@ -372,162 +370,96 @@ impl ContactSpace {
     }
 
     /// Assembles S = K⁻¹ + Σ_f S_f (its lower triangle, CSR: row c holds the columns d ≤ c in
-    /// ascending order, the diagonal last) and the right-hand side Gᵀ·B⁻¹·b + ρ.
-    pub(super) fn assemble(&mut self) {
+    /// ascending order, the diagonal last) and the right-hand side Gᵀ·B⁻¹·b + ρ, then the
+    /// preconditioner's blocks. Large systems do it on the two threads of `pool`, each row and
+    /// group computed as on one thread.
+    pub(super) fn assemble(&mut self, pool: Option<&rayon::ThreadPool>) {
         let nc = self.columns.len();
-        self.row_start.clear();
-        self.row_column.clear();
-        self.row_value.clear();
-        self.rhs.clear();
-        self.row_start.push(0);
-        for (c, col) in self.columns.iter().enumerate() {
-            let [fa, fb] = col.filaments.map(|f| f as usize);
-            let [sa, sb] = col.slots.map(|s| s as usize);
-            let list = |f: usize| {
-                &self.slot_column[self.slot_start[f] as usize..self.slot_start[f + 1] as usize]
-            };
-            let (la, pa) = (list(fa), &self.products[fa]);
-            let ma = la.len();
-            let mut rhs = col.rho + pa.wv[sa];
-            let diag = 1.0 / col.k;
-            if fb == fa {
-                for (t, &d) in la.iter().enumerate().take_while(|(_, &d)| d as usize <= c) {
-                    self.row_column.push(d);
-                    self.row_value.push(pa.gram[sa * ma + t]);
-                }
-            } else {
-                let (lb, pb) = (list(fb), &self.products[fb]);
-                let mb = lb.len();
-                rhs += pb.wv[sb];
-                // merge the two ascending lists, summing columns on both filaments
-                let (mut i, mut j) = (0, 0);
-                loop {
-                    let (d, v) = match (la.get(i), lb.get(j)) {
-                        (Some(&x), Some(&y)) if x == y => {
-                            let v = pa.gram[sa * ma + i] + pb.gram[sb * mb + j];
-                            i += 1;
-                            j += 1;
-                            (x, v)
-                        }
-                        (Some(&x), Some(&y)) if x < y => {
-                            i += 1;
-                            (x, pa.gram[sa * ma + i - 1])
-                        }
-                        (Some(&x), None) => {
-                            i += 1;
-                            (x, pa.gram[sa * ma + i - 1])
-                        }
-                        (_, Some(&y)) => {
-                            j += 1;
-                            (y, pb.gram[sb * mb + j - 1])
-                        }
-                        (None, None) => break,
-                    };
-                    if d as usize > c {
-                        break;
-                    }
-                    self.row_column.push(d);
-                    self.row_value.push(v);
-                }
-            }
-            for (d, v) in self.row_column[self.row_start[c] as usize..]
-                .iter()
-                .zip(&mut self.row_value[self.row_start[c] as usize..])
-            {
-                if *d as usize == c {
-                    *v += diag;
-                }
-            }
-            self.rhs.push(rhs);
-            self.row_start.push(self.row_column.len() as u32);
-        }
-        debug_assert_eq!(self.rhs.len(), nc);
-        self.factor_groups();
+        let pool = pool.filter(|p| nc >= MIN_PARALLEL_COLUMNS && p.current_num_threads() >= 2);
+        let cut = if pool.is_some() { nc / 2 } else { nc };
+        let rows = RowSource {
+            columns: &self.columns,
+            slot_start: &self.slot_start,
+            slot_column: &self.slot_column,
+            products: &self.products,
+        };
+        let (first, second) = (&mut self.rows, &mut self.upper_rows);
+        match pool {
+            Some(p) => p.install(|| {
+                rayon::join(
+                    || rows.assemble(0..cut, first),
+                    || rows.assemble(cut..nc, second),
+                )
+            }),
+            None => (rows.assemble(0..cut, first), rows.assemble(cut..nc, second)),
+        };
+        // the second part's rows follow the first's
+        let offset = first.column.len() as u32;
+        first
+            .start
+            .extend(second.start[1..].iter().map(|e| e + offset));
+        first.column.extend_from_slice(&second.column);
+        first.value.extend_from_slice(&second.value);
+        first.rhs.extend_from_slice(&second.rhs);
+        debug_assert_eq!(first.rhs.len(), nc);
+        self.factor_groups(pool);
     }
 
     /// The inverse of each group's diagonal block of S (row-major), from its dense Cholesky
-    /// factor. A pivot lost to rounding (columns of one pair nearly parallel) is replaced by
-    /// the diagonal entry, which keeps the preconditioner positive definite.
-    fn factor_groups(&mut self) {
+    /// factor, and the block itself. A pivot lost to rounding (columns of one pair nearly
+    /// parallel) is replaced by the diagonal entry, which keeps the preconditioner positive
+    /// definite. On the two threads of `pool` when given, each taking half of the groups.
+    fn factor_groups(&mut self, pool: Option<&rayon::ThreadPool>) {
+        let groups = self.group_start.len() - 1;
         self.group_offset.clear();
-        self.group_factor.clear();
-        self.group_block.clear();
-        self.row_split.clear();
-        for g in 0..self.group_start.len() - 1 {
-            let (a, b) = (
-                self.group_start[g] as usize,
-                self.group_start[g + 1] as usize,
-            );
-            let m = b - a;
-            let off = self.group_factor.len();
-            self.group_offset.push(off);
-            self.group_factor.resize(off + m * m, 0.0);
-            for c in a..b {
-                let (ra, rb) = (self.row_start[c] as usize, self.row_start[c + 1] as usize);
-                let outside = self.row_column[ra..rb].partition_point(|&d| (d as usize) < a);
-                self.row_split.push((ra + outside) as u32);
-                for (&d, &v) in self.row_column[ra..rb].iter().zip(&self.row_value[ra..rb]) {
-                    let d = d as usize;
-                    if d >= a && d <= c {
-                        self.group_factor[off + (c - a) * m + (d - a)] = v;
-                    }
-                }
-            }
-            let l = &mut self.group_factor[off..off + m * m];
-            self.group_block.extend_from_slice(l);
-            let block = &mut self.group_block[off..off + m * m];
-            for i in 0..m {
-                for j in 0..i {
-                    block[j * m + i] = block[i * m + j];
-                }
-            }
-            if m == 1 {
-                // a single contact: store 1/S_cc
-                l[0] = 1.0 / l[0];
-                continue;
-            }
-            for i in 0..m {
-                for j in 0..=i {
-                    let mut s = l[i * m + j];
-                    for k in 0..j {
-                        s -= l[i * m + k] * l[j * m + k];
-                    }
-                    if i == j {
-                        let diag = l[i * m + i];
-                        let pivot = if s > 1e-12 * diag { s } else { diag };
-                        l[i * m + i] = pivot.sqrt();
-                    } else {
-                        l[i * m + j] = s / l[j * m + j];
-                    }
-                }
-            }
-            // the explicit inverse, column by column (applying it is one product, with no
-            // chain of divisions)
-            let (inverse, e) = (&mut self.inverse, &mut self.unit);
-            inverse.clear();
-            inverse.resize(m * m, 0.0);
-            e.clear();
-            e.resize(m, 0.0);
-            for j in 0..m {
-                e.fill(0.0);
-                e[j] = 1.0;
-                dense_solve(l, e);
-                for i in 0..m {
-                    inverse[i * m + j] = e[i];
-                }
-            }
-            l.copy_from_slice(inverse);
+        let mut size = 0;
+        for g in 0..groups {
+            self.group_offset.push(size);
+            let m = (self.group_start[g + 1] - self.group_start[g]) as usize;
+            size += m * m;
         }
+        for v in [&mut self.group_factor, &mut self.group_block] {
+            v.clear();
+            v.resize(size, 0.0);
+        }
+        self.row_split.clear();
+        self.row_split.resize(self.columns.len(), 0);
+        let cut = if pool.is_some() { groups / 2 } else { groups };
+        let (first_size, first_columns) = match cut < groups {
+            true => (self.group_offset[cut], self.group_start[cut] as usize),
+            false => (size, self.columns.len()),
+        };
+        let (f0, f1) = self.group_factor.split_at_mut(first_size);
+        let (b0, b1) = self.group_block.split_at_mut(first_size);
+        let (s0, s1) = self.row_split.split_at_mut(first_columns);
+        let [w0, w1] = &mut self.group_scratch;
+        let blocks = GroupSource {
+            rows: &self.rows,
+            group_start: &self.group_start,
+            group_offset: &self.group_offset,
+        };
+        match pool {
+            Some(p) => p.install(|| {
+                rayon::join(
+                    || blocks.factor(0..cut, f0, b0, s0, w0),
+                    || blocks.factor(cut..groups, f1, b1, s1, w1),
+                )
+            }),
+            None => (
+                blocks.factor(0..cut, f0, b0, s0, w0),
+                blocks.factor(cut..groups, f1, b1, s1, w1),
+            ),
+        };
     }
 
     /// S and its preconditioner, with the columns' classes, for the team's solve.
     fn split(&self, relaxation: f64) -> Split<'_> {
         Split {
             lower: Lower {
-                start: &self.row_start,
+                start: &self.rows.start,
                 split: &self.row_split,
-                column: &self.row_column,
-                value: &self.row_value,
+                column: &self.rows.column,
+                value: &self.rows.value,
                 groups: &self.group_start,
                 offsets: &self.group_offset,
                 inverses: &self.group_factor,
@@ -577,7 +509,14 @@ impl ContactSpace {
             judge,
             max_iterations: stop.max_iterations,
         };
-        let info = team::solve(split, &self.rhs, &mut mu, &mut workspace, &criterion, pool);
+        let info = team::solve(
+            split,
+            &self.rows.rhs,
+            &mut mu,
+            &mut workspace,
+            &criterion,
+            pool,
+        );
         (self.mu, self.team) = (mu, workspace);
         for (col, &mu) in self.columns.iter().zip(&self.mu) {
             self.coupling_mu[col.coupling as usize][col.axis as usize] = mu;
@@ -618,6 +557,189 @@ impl ContactSpace {
             },
             |()| {},
         );
+    }
+}
+
+/// Rows of S in CSR: `start` (one more than the rows, from 0), their columns and values, and
+/// the right-hand side.
+#[derive(Debug, Default)]
+struct Rows {
+    start: Vec<u32>,
+    column: Vec<u32>,
+    value: Vec<f64>,
+    rhs: Vec<f64>,
+}
+
+/// What the rows of S are assembled from: the columns, their slots per filament and the
+/// filaments' products.
+#[derive(Clone, Copy)]
+struct RowSource<'a> {
+    columns: &'a [Column],
+    slot_start: &'a [u32],
+    slot_column: &'a [u32],
+    products: &'a [FilamentProducts],
+}
+
+impl RowSource<'_> {
+    /// The rows `rows` of the lower triangle of S (row c: the columns d ≤ c sharing a
+    /// filament with c, ascending, the diagonal last) and their right-hand sides, into `out`.
+    fn assemble(&self, rows: std::ops::Range<usize>, out: &mut Rows) {
+        out.start.clear();
+        out.column.clear();
+        out.value.clear();
+        out.rhs.clear();
+        out.start.push(0);
+        let list = |f: usize| {
+            &self.slot_column[self.slot_start[f] as usize..self.slot_start[f + 1] as usize]
+        };
+        for c in rows {
+            let col = &self.columns[c];
+            let [fa, fb] = col.filaments.map(|f| f as usize);
+            let [sa, sb] = col.slots.map(|s| s as usize);
+            let (la, pa) = (list(fa), &self.products[fa]);
+            let ma = la.len();
+            let mut rhs = col.rho + pa.wv[sa];
+            let diag = 1.0 / col.k;
+            let row = out.column.len();
+            if fb == fa {
+                for (t, &d) in la.iter().enumerate().take_while(|(_, &d)| d as usize <= c) {
+                    out.column.push(d);
+                    out.value.push(pa.gram[sa * ma + t]);
+                }
+            } else {
+                let (lb, pb) = (list(fb), &self.products[fb]);
+                let mb = lb.len();
+                rhs += pb.wv[sb];
+                // merge the two ascending lists, summing columns on both filaments
+                let (mut i, mut j) = (0, 0);
+                loop {
+                    let (d, v) = match (la.get(i), lb.get(j)) {
+                        (Some(&x), Some(&y)) if x == y => {
+                            let v = pa.gram[sa * ma + i] + pb.gram[sb * mb + j];
+                            i += 1;
+                            j += 1;
+                            (x, v)
+                        }
+                        (Some(&x), Some(&y)) if x < y => {
+                            i += 1;
+                            (x, pa.gram[sa * ma + i - 1])
+                        }
+                        (Some(&x), None) => {
+                            i += 1;
+                            (x, pa.gram[sa * ma + i - 1])
+                        }
+                        (_, Some(&y)) => {
+                            j += 1;
+                            (y, pb.gram[sb * mb + j - 1])
+                        }
+                        (None, None) => break,
+                    };
+                    if d as usize > c {
+                        break;
+                    }
+                    out.column.push(d);
+                    out.value.push(v);
+                }
+            }
+            for (d, v) in out.column[row..].iter().zip(&mut out.value[row..]) {
+                if *d as usize == c {
+                    *v += diag;
+                }
+            }
+            out.rhs.push(rhs);
+            out.start.push(out.column.len() as u32);
+        }
+    }
+}
+
+/// What the preconditioner's blocks are built from: the rows of S and the groups.
+#[derive(Clone, Copy)]
+struct GroupSource<'a> {
+    rows: &'a Rows,
+    group_start: &'a [u32],
+    group_offset: &'a [usize],
+}
+
+impl GroupSource<'_> {
+    /// For the groups `groups`: each diagonal block (into `blocks`) and its inverse (into
+    /// `inverses`), both slices starting at the first group's offset, and the end of each of
+    /// their rows' entries outside the group (into `split`, from the first group's column).
+    fn factor(
+        &self,
+        groups: std::ops::Range<usize>,
+        inverses: &mut [f64],
+        blocks: &mut [f64],
+        split: &mut [u32],
+        scratch: &mut [Vec<f64>; 2],
+    ) {
+        let Some(&base) = self.group_offset.get(groups.start) else {
+            return;
+        };
+        let first_column = self.group_start[groups.start] as usize;
+        let rows = self.rows;
+        for g in groups {
+            let (a, b) = (
+                self.group_start[g] as usize,
+                self.group_start[g + 1] as usize,
+            );
+            let m = b - a;
+            let off = self.group_offset[g] - base;
+            let l = &mut inverses[off..off + m * m];
+            for c in a..b {
+                let (ra, rb) = (rows.start[c] as usize, rows.start[c + 1] as usize);
+                let outside = rows.column[ra..rb].partition_point(|&d| (d as usize) < a);
+                split[c - first_column] = (ra + outside) as u32;
+                for (&d, &v) in rows.column[ra..rb].iter().zip(&rows.value[ra..rb]) {
+                    let d = d as usize;
+                    if d >= a && d <= c {
+                        l[(c - a) * m + (d - a)] = v;
+                    }
+                }
+            }
+            let block = &mut blocks[off..off + m * m];
+            block.copy_from_slice(l);
+            for i in 0..m {
+                for j in 0..i {
+                    block[j * m + i] = block[i * m + j];
+                }
+            }
+            if m == 1 {
+                // a single contact: store 1/S_cc
+                l[0] = 1.0 / l[0];
+                continue;
+            }
+            for i in 0..m {
+                for j in 0..=i {
+                    let mut s = l[i * m + j];
+                    for k in 0..j {
+                        s -= l[i * m + k] * l[j * m + k];
+                    }
+                    if i == j {
+                        let diag = l[i * m + i];
+                        let pivot = if s > 1e-12 * diag { s } else { diag };
+                        l[i * m + i] = pivot.sqrt();
+                    } else {
+                        l[i * m + j] = s / l[j * m + j];
+                    }
+                }
+            }
+            // the explicit inverse, column by column (applying it is one product, with no
+            // chain of divisions)
+            let [inverse, e] = scratch;
+            inverse.clear();
+            inverse.resize(m * m, 0.0);
+            e.clear();
+            e.resize(m, 0.0);
+            for j in 0..m {
+                e.fill(0.0);
+                e[j] = 1.0;
+                dense_solve(l, e);
+                for i in 0..m {
+                    inverse[i * m + j] = e[i];
+                }
+            }
+            l.copy_from_slice(inverse);
+        }
     }
 }
 
@@ -917,15 +1039,15 @@ mod tests {
     /// the given sizes, the first `halves` columns and groups in the two interiors.
     fn space_of(s: &[f64], n: usize, sizes: &[usize], halves: [(usize, usize); 2]) -> ContactSpace {
         let mut space = ContactSpace::default();
-        space.row_start.push(0);
+        space.rows.start.push(0);
         for c in 0..n {
             for d in 0..=c {
                 if s[c * n + d] != 0.0 || d == c {
-                    space.row_column.push(d as u32);
-                    space.row_value.push(s[c * n + d]);
+                    space.rows.column.push(d as u32);
+                    space.rows.value.push(s[c * n + d]);
                 }
             }
-            space.row_start.push(space.row_column.len() as u32);
+            space.rows.start.push(space.rows.column.len() as u32);
         }
         space.group_start.push(0);
         for &m in sizes {
@@ -934,7 +1056,8 @@ mod tests {
         }
         space.half_columns = [halves[0].0, halves[1].0];
         space.half_groups = [halves[0].1, halves[1].1];
-        space.factor_groups();
+        space.columns.resize(n, Column::default());
+        space.factor_groups(None);
         space
     }
 

@@ -387,7 +387,7 @@ impl Mechanics {
             // without couplings the blocks are the exact solve; with them, the contact-space
             // solve starts from the forces of the last solve of the step
             if space.columns() > 0 {
-                space.assemble();
+                space.assemble(pool);
                 let stop = Stop {
                     tolerance: if !precise && !last {
                         INEXACT_TOLERANCE
