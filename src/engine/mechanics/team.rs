@@ -2,8 +2,9 @@
 //! threads, with the same arithmetic either way.
 //!
 //! S's columns come in three classes (module `dual`): the interiors of the two halves, which S
-//! does not couple, then the interface. Every product and sweep does the two interiors (one
-//! per thread, or one after the other) and then the interface (on the first thread), and
+//! does not couple, then the interface. Every sweep does the two interiors (one per thread, or
+//! one after the other) and the interface (on the first thread: first in a backward sweep,
+//! last in a forward one), and
 //! every dot product is the sum of the two members' partial sums, first plus second. One
 //! thread runs exactly the operations of two in the same order, so the iterates are
 //! bit-identical whatever the thread count. Each member updates and sums the entries of the
