@@ -18,10 +18,12 @@
 //! residual of S), so the iteration stops on the full system's own criteria.
 //!
 //! For threads, the filaments are cut into two sides at the median x of their ends, and the
-//! columns ordered in three classes: those within side 0, those within side 1, and the
-//! interface (a filament of each side). The two sides' columns share no filament, so S does
-//! not couple them: their rows of every product and their groups of every sweep are
-//! independent and run at once, and the interface (about a tenth of the columns) follows.
+//! columns ordered in classes: 0 and 1 within side 0 and side 1, then the interface (a
+//! filament of each side), itself cut by the median y of the filaments' ends into 2 and 3
+//! (both filaments below, both above) and the mixed rest, 4. Classes 0 and 1 share no
+//! filament, so S does not couple them: their rows of every sweep are independent and run at
+//! once; so do 2 and 3, which reach only the interiors and themselves; class 4 (a few per cent
+//! of the columns) runs on one thread.
 //! The order is fixed by the positions, not by the threads, so the arithmetic is the same on
 //! one thread or two.
 
@@ -57,6 +59,20 @@ fn entry(cp: &Coupling, axis: u8, a: usize) -> Vector3<f64> {
             e[axis as usize] = cp.grad[a].x;
             e
         }
+    }
+}
+
+/// The class of a column (module doc) from the tags of its two filaments (bit 0: the side of
+/// the median x, bit 1: of the median y): 0 or 1 within a side, 2 or 3 across the sides within
+/// one half in y, [`team::MIXED`] across both.
+fn column_class(tags: [u8; 2]) -> usize {
+    let [a, b] = tags.map(usize::from);
+    if a & 1 == b & 1 {
+        a & 1
+    } else if a >> 1 == b >> 1 {
+        2 + (a >> 1)
+    } else {
+        team::MIXED
     }
 }
 
@@ -113,10 +129,11 @@ pub(super) struct ContactSpace {
     /// inverse and unit vector of `factor_groups`.
     fill: Vec<u32>,
     group_scratch: [[Vec<f64>; 2]; 2],
-    /// The columns are ordered in three classes (module doc): those coupling only filaments
-    /// of side 0, only of side 1, and the interface. Columns and groups of the first two.
-    half_columns: [usize; 2],
-    half_groups: [usize; 2],
+    /// The columns are ordered in five classes (module doc): those coupling only filaments of
+    /// side 0, only of side 1, the interface's two parts and its mixed rest. Columns and
+    /// groups of the first four.
+    class_columns: [usize; 4],
+    class_groups: [usize; 4],
 }
 
 /// How the solve of S stops: the full system's residual against these bounds.
@@ -186,24 +203,21 @@ impl ContactSpace {
         // by class, then the columns of one pair of filaments consecutive, in coupling order
         // (the key is unique, so the unstable sort, which needs no buffer, is deterministic):
         // they form one block of the preconditioner
-        let class = |c: &Column| match c.filaments.map(|f| side[f as usize]) {
-            [a, b] if a == b => a,
-            _ => 2,
-        };
+        let class = |c: &Column| column_class(c.filaments.map(|f| side[f as usize]));
         self.columns
             .sort_unstable_by_key(|c| (class(c), c.filaments, c.coupling, c.axis));
         self.group_start.clear();
-        self.half_columns = [0; 2];
-        self.half_groups = [0; 2];
+        self.class_columns = [0; 4];
+        self.class_groups = [0; 4];
         for (c, col) in self.columns.iter().enumerate() {
-            let k = class(col) as usize;
+            let k = class(col);
             let first = c == 0 || self.columns[c - 1].filaments != col.filaments;
             if first {
                 self.group_start.push(c as u32);
             }
-            if k < 2 {
-                self.half_columns[k] += 1;
-                self.half_groups[k] += first as usize;
+            if k < team::MIXED {
+                self.class_columns[k] += 1;
+                self.class_groups[k] += first as usize;
             }
         }
         self.group_start.push(self.columns.len() as u32);
@@ -466,8 +480,8 @@ impl ContactSpace {
                 blocks: &self.group_block,
                 relaxation,
             },
-            half_columns: self.half_columns,
-            half_groups: self.half_groups,
+            class_columns: self.class_columns,
+            class_groups: self.class_groups,
         }
     }
 
@@ -904,13 +918,16 @@ impl Lower<'_> {
         }
     }
 
-    /// Forward sweep (D + ω·L)·z = r over the groups in `groups`, given z of the earlier ones
-    /// (r and z start at column `base`).
+    /// Forward sweep (D + ω·L)·z = r over the groups in `groups`, given z of the earlier ones:
+    /// those from column `base` on in `own` (with r, from `base`), those before it in `before`
+    /// (from column 0; empty when the rows reach only `own`, as within a class of columns; the
+    /// interface's two parts also reach the interiors).
     pub(super) fn forward(
         &self,
         groups: std::ops::Range<usize>,
         r: &[f64],
-        z: &mut [f64],
+        before: &[f64],
+        own: &mut [f64],
         base: usize,
         spill: &mut Vec<f64>,
     ) {
@@ -918,33 +935,44 @@ impl Lower<'_> {
             let (a, b) = (self.groups[g] as usize, self.groups[g + 1] as usize);
             for c in a..b {
                 let (ra, rs) = (self.start[c] as usize, self.split[c] as usize);
+                let (cols, vals) = (&self.column[ra..rs], &self.value[ra..rs]);
+                // ascending: the entries before `base` first
+                let inside = match before.is_empty() {
+                    true => 0,
+                    false => cols.partition_point(|&d| (d as usize) < base),
+                };
                 let mut s = r[c - base];
-                for (&d, &v) in self.column[ra..rs].iter().zip(&self.value[ra..rs]) {
-                    s -= self.relaxation * v * z[d as usize - base];
+                for (&d, &v) in cols[..inside].iter().zip(&vals[..inside]) {
+                    s -= self.relaxation * v * before[d as usize];
                 }
-                z[c - base] = s;
+                for (&d, &v) in cols[inside..].iter().zip(&vals[inside..]) {
+                    s -= self.relaxation * v * own[d as usize - base];
+                }
+                own[c - base] = s;
             }
             apply_inverse(
                 &self.inverses[self.offsets[g]..],
-                &mut z[a - base..b - base],
+                &mut own[a - base..b - base],
                 spill,
             );
         }
     }
 
-    /// Backward sweep (D + ω·Lᵀ)·t = p over the groups in `groups`, last first (p, t, `later`
-    /// and w start at column `base`): once a group's t is final, its rows' entries below the
-    /// group carry ω·L·t into `later`, the sums of the earlier groups. It also sets the
-    /// forward sweep's input w = p/ω − (2 − ω)/ω·D·t of Eisenstat's form, with D·t = p − ω·Lᵀ·t
-    /// read off the sweep.
+    /// Backward sweep (D + ω·Lᵀ)·t = p over the groups in `groups`, last first (p, t and w
+    /// start at column `base`, `later` at `later_base`): once a group's t is final, its rows'
+    /// entries below the group carry ω·L·t into `later`, the sums of the earlier groups. It also
+    /// sets the forward sweep's input w = p/ω − (2 − ω)/ω·D·t of Eisenstat's form, with
+    /// D·t = p − ω·Lᵀ·t read off the sweep.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn backward(
         &self,
         groups: std::ops::Range<usize>,
         p: &[f64],
         t: &mut [f64],
-        later: &mut [f64],
         w: &mut [f64],
         base: usize,
+        later: &mut [f64],
+        later_base: usize,
         spill: &mut Vec<f64>,
     ) {
         let omega = self.relaxation;
@@ -952,10 +980,10 @@ impl Lower<'_> {
         for g in groups.rev() {
             let (a, b) = (self.groups[g] as usize, self.groups[g + 1] as usize);
             let inverse = &self.inverses[self.offsets[g]..];
-            for c in a - base..b - base {
-                let dt = p[c] - later[c];
-                t[c] = dt;
-                w[c] = p[c] * inverse_omega - diagonal_weight * dt;
+            for c in a..b {
+                let dt = p[c - base] - later[c - later_base];
+                t[c - base] = dt;
+                w[c - base] = p[c - base] * inverse_omega - diagonal_weight * dt;
             }
             if b - a == 1 {
                 t[a - base] *= inverse[0];
@@ -969,7 +997,7 @@ impl Lower<'_> {
                 let (ra, rs) = (self.start[c] as usize, self.split[c] as usize);
                 let wt = self.relaxation * t[c - base];
                 for (&d, &v) in self.column[ra..rs].iter().zip(&self.value[ra..rs]).rev() {
-                    later[d as usize - base] += v * wt;
+                    later[d as usize - later_base] += v * wt;
                 }
             }
         }
@@ -1036,8 +1064,13 @@ mod tests {
     use rand_core::{Rng, SeedableRng};
 
     /// A contact space holding the dense symmetric `s` (n × n) with preconditioner groups of
-    /// the given sizes, the first `halves` columns and groups in the two interiors.
-    fn space_of(s: &[f64], n: usize, sizes: &[usize], halves: [(usize, usize); 2]) -> ContactSpace {
+    /// the given sizes, the first columns and groups in classes 0–3 as `classes` counts them.
+    fn space_of(
+        s: &[f64],
+        n: usize,
+        sizes: &[usize],
+        classes: [(usize, usize); 4],
+    ) -> ContactSpace {
         let mut space = ContactSpace::default();
         space.rows.start.push(0);
         for c in 0..n {
@@ -1054,8 +1087,8 @@ mod tests {
             let last = *space.group_start.last().unwrap();
             space.group_start.push(last + m as u32);
         }
-        space.half_columns = [halves[0].0, halves[1].0];
-        space.half_groups = [halves[0].1, halves[1].1];
+        space.class_columns = classes.map(|c| c.0);
+        space.class_groups = classes.map(|c| c.1);
         space.columns.resize(n, Column::default());
         space.factor_groups(None);
         space
@@ -1125,8 +1158,8 @@ mod tests {
         /// The team's CG (Eisenstat's form, no product with S) takes the iterations of the CG
         /// preconditioned explicitly by M = E·D⁻¹·Eᵀ and solves S·x = b, from a zero or a
         /// warm start, for any ω in (0, 2); its reported residual is the true one; and two
-        /// threads give the bits of one. S: random sparse SPD with two interiors that do not
-        /// couple and an interface, groups of 1–3 columns.
+        /// threads give the bits of one. S: random sparse SPD with two interiors and two interface
+        /// parts that do not couple, a mixed rest, groups of 1–3 columns.
         #[test]
         fn the_eisenstat_cg_has_the_iterates_of_the_explicit_ssor_cg(
             seed in any::<u64>(),
@@ -1137,16 +1170,16 @@ mod tests {
             let mut uniform = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
             // classes: interior 0, interior 1, interface, as groups of 1–3 columns
             let mut sizes = Vec::new();
-            let mut halves = [(0, 0); 2];
+            let mut classes = [(0, 0); 4];
             let mut class = Vec::new();
-            for (k, count) in [(0usize, 6usize), (1, 6), (2, 4)] {
+            for (k, count) in [(0usize, 6usize), (1, 6), (2, 3), (3, 3), (4, 2)] {
                 for _ in 0..count {
                     let m = 1 + (3.0 * uniform()) as usize % 3;
                     sizes.push(m);
                     class.extend(std::iter::repeat_n(k, m));
-                    if k < 2 {
-                        halves[k].0 += m;
-                        halves[k].1 += 1;
+                    if k < team::MIXED {
+                        classes[k].0 += m;
+                        classes[k].1 += 1;
                     }
                 }
             }
@@ -1156,7 +1189,10 @@ mod tests {
             for row in 0..3 * n {
                 let pick = |u: f64| ((u * n as f64) as usize).min(n - 1);
                 let (a, b) = (pick(uniform()), pick(uniform()));
-                if class[a] + class[b] == 1 {
+                // the interiors do not couple, nor do the interface's two parts
+                if [class[a], class[b]].iter().all(|&k| k < 2) && class[a] != class[b]
+                    || [class[a], class[b]].iter().all(|&k| k == 2 || k == 3) && class[a] != class[b]
+                {
                     continue;
                 }
                 g[row * n + a] = 2.0 * uniform() - 1.0;
@@ -1169,7 +1205,7 @@ mod tests {
                     s[c * n + d] += (0..3 * n).map(|r| g[r * n + c] * g[r * n + d]).sum::<f64>();
                 }
             }
-            let space = space_of(&s, n, &sizes, halves);
+            let space = space_of(&s, n, &sizes, classes);
             let b: Vec<f64> = (0..n).map(|_| 2.0 * uniform() - 1.0).collect();
             let x0: Vec<f64> = (0..n).map(|_| if warm { uniform() - 0.5 } else { 0.0 }).collect();
             let tol = 1e-10;

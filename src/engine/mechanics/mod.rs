@@ -139,8 +139,9 @@ pub struct Mechanics {
     dirty: Vec<bool>,
     /// Filaments of the couplings re-linearised in the last solve.
     relinearized: Vec<u32>,
-    /// Per filament, its side of the median x of the filaments' ends at the start of the step
-    /// (the contact-space solve orders its columns by it), and the scratch that finds it.
+    /// Per filament, its sides of the median x (bit 0) and y (bit 1) of the filaments' ends at
+    /// the start of the step (the contact-space solve orders its columns by them), and the
+    /// scratch that finds them.
     side: Vec<u8>,
     side_key: Vec<f64>,
     /// dt/γ_v per coordinate (µm/pN): turns a force residual into a displacement.
@@ -530,20 +531,26 @@ impl Mechanics {
         out
     }
 
-    /// Puts each filament on side 0 or 1 of the median of x₀ + x_last over the filaments
-    /// (start of the step), for the contact-space solve's two halves.
+    /// Tags each filament with its side, 0 or 1, of the median of x₀ + x_last over the
+    /// filaments (bit 0) and of the median of y₀ + y_last (bit 1), at the start of the step,
+    /// for the classes of the contact-space solve's columns.
     fn assign_sides(&mut self) {
-        let key = |blk: &Block| self.start[blk.first].x + self.start[blk.first + blk.n - 1].x;
-        self.side_key.clear();
-        self.side_key.extend(self.blocks.iter().map(key));
         self.side.clear();
-        if self.side_key.is_empty() {
+        self.side.resize(self.blocks.len(), 0);
+        if self.blocks.is_empty() {
             return;
         }
-        let mid = self.side_key.len() / 2;
-        let (_, &mut median, _) = self.side_key.select_nth_unstable_by(mid, f64::total_cmp);
-        self.side
-            .extend(self.blocks.iter().map(|blk| (key(blk) >= median) as u8));
+        for axis in 0..2 {
+            let key =
+                |blk: &Block| self.start[blk.first][axis] + self.start[blk.first + blk.n - 1][axis];
+            self.side_key.clear();
+            self.side_key.extend(self.blocks.iter().map(key));
+            let mid = self.side_key.len() / 2;
+            let (_, &mut median, _) = self.side_key.select_nth_unstable_by(mid, f64::total_cmp);
+            for (tag, blk) in self.side.iter_mut().zip(&self.blocks) {
+                *tag |= ((key(blk) >= median) as u8) << axis;
+            }
+        }
     }
 
     /// Flags, for the next solve, the filaments whose block (a wall contact, whose

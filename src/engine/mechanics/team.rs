@@ -1,14 +1,15 @@
 //! Preconditioned conjugate gradient on the contact-space matrix S by a team of one or two
 //! threads, with the same arithmetic either way.
 //!
-//! S's columns come in three classes (module `dual`): the interiors of the two halves, which S
-//! does not couple, then the interface. Every sweep does the two interiors (one per thread, or
-//! one after the other) and the interface (on the first thread: first in a backward sweep,
-//! last in a forward one), and
+//! S's columns come in five classes (module `dual`): the interiors of the two halves, which S
+//! does not couple, the interface's two parts, which S does not couple either, and the mixed
+//! rest. Every sweep does the two interiors (one per thread, or one after the other), the two
+//! parts likewise, and the mixed rest on the first thread (in that order forward, in the
+//! reverse order backward), and
 //! every dot product is the sum of the two members' partial sums, first plus second. One
 //! thread runs exactly the operations of two in the same order, so the iterates are
 //! bit-identical whatever the thread count. Each member updates and sums the entries of the
-//! vectors it computes (the first, its interior and the interface), so that few cache lines
+//! vectors it computes (the first: its interior, the first part and the mixed rest), so that few cache lines
 //! travel between the cores. The threads meet at spinning barriers between phases (a phase
 //! lasts tens of microseconds; waking a sleeping thread would cost more).
 
@@ -22,43 +23,52 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 #[derive(Clone, Copy)]
 pub(super) struct Split<'a> {
     pub lower: Lower<'a>,
-    /// Columns and groups of the two halves' interiors; the interface follows them.
-    pub half_columns: [usize; 2],
-    pub half_groups: [usize; 2],
+    /// Columns and groups of classes 0–3 (module `dual`: the two halves' interiors, then the
+    /// interface's two parts); the mixed interface, [`MIXED`], follows them.
+    pub class_columns: [usize; 4],
+    pub class_groups: [usize; 4],
 }
+
+/// The class of the interface's columns between filaments of both parts (the last class).
+pub(super) const MIXED: usize = 4;
 
 impl Split<'_> {
     fn columns(&self) -> usize {
         self.lower.rows()
     }
 
-    /// Columns of class `h` (0, 1: interiors; 2: interface).
-    fn class_columns(&self, h: usize) -> Range<usize> {
-        let [n0, n1] = self.half_columns;
-        [0..n0, n0..n0 + n1, n0 + n1..self.columns()][h].clone()
+    /// The range of class `k` (0, 1: interiors; 2, 3: the interface's parts; 4: mixed) among
+    /// `total` items whose classes 0–3 have the given sizes.
+    fn class_range(sizes: [usize; 4], total: usize, k: usize) -> Range<usize> {
+        let start: usize = sizes[..k.min(4)].iter().sum();
+        let end = if k < 4 { start + sizes[k] } else { total };
+        start..end
     }
 
-    /// The groups of the columns of [`Split::owned`].
-    fn owned_groups(&self, h: usize) -> [Range<usize>; 2] {
+    /// Columns of class `k`.
+    fn class_columns(&self, k: usize) -> Range<usize> {
+        Self::class_range(self.class_columns, self.columns(), k)
+    }
+
+    /// Groups of class `k`.
+    fn class_groups(&self, k: usize) -> Range<usize> {
+        Self::class_range(self.class_groups, self.lower.groups(), k)
+    }
+
+    /// The classes member `h` updates and sums (the first: its interior, the interface's
+    /// first part and the mixed one; the second: its interior and the second part).
+    fn owned_classes(h: usize) -> &'static [usize] {
         match h {
-            0 => [self.class_groups(0), self.class_groups(2)],
-            _ => [self.class_groups(1), 0..0],
+            0 => &[0, 2, MIXED],
+            _ => &[1, 3],
         }
     }
 
-    fn class_groups(&self, h: usize) -> Range<usize> {
-        let [g0, g1] = self.half_groups;
-        [0..g0, g0..g0 + g1, g0 + g1..self.lower.groups()][h].clone()
-    }
-
-    /// The entries of the vectors member `h` updates and sums: those of its class of columns,
-    /// and for the first member also the interface's (which it computes).
-    fn owned(&self, h: usize) -> [Range<usize>; 2] {
-        let [n0, n1] = self.half_columns;
-        match h {
-            0 => [0..n0, n0 + n1..self.columns()],
-            _ => [n0..n0 + n1, 0..0],
-        }
+    /// The entries of the vectors member `h` updates and sums, with their groups.
+    fn owned(&self, h: usize) -> impl Iterator<Item = (Range<usize>, Range<usize>)> + '_ {
+        Self::owned_classes(h)
+            .iter()
+            .map(|&k| (self.class_columns(k), self.class_groups(k)))
     }
 }
 
@@ -74,8 +84,10 @@ pub(super) struct Workspace {
     q: Vec<f64>,
     /// Right-hand side of the forward sweep; holds the untransformed residual at the start.
     w: Vec<f64>,
-    /// The backward sweep's sums for the earlier groups.
+    /// The backward sweep's sums for the earlier groups; those of the interface's second part,
+    /// which it sweeps beside the first, in their own buffer.
     later: Vec<f64>,
+    later2: Vec<f64>,
     /// Per half, the block products' scratch and the residual entries computed by the
     /// stopping test in the current iteration (with the iteration that computed each).
     spill: [Vec<f64>; 2],
@@ -176,6 +188,7 @@ where
         &mut ws.q,
         &mut ws.w,
         &mut ws.later,
+        &mut ws.later2,
     ] {
         v.clear();
         v.resize(n, 0.0);
@@ -199,6 +212,7 @@ where
         q: Shared::new(&mut ws.q),
         w: Shared::new(&mut ws.w),
         later: Shared::new(&mut ws.later),
+        later2: Shared::new(&mut ws.later2),
         spill: [SharedVec::of(s0), SharedVec::of(s1)],
         cache: [SharedVec::of(c0), SharedVec::of(c1)],
         stamp: [SharedVec::of(t0), SharedVec::of(t1)],
@@ -240,6 +254,7 @@ struct Vectors<'a> {
     q: Shared<'a>,
     w: Shared<'a>,
     later: Shared<'a>,
+    later2: Shared<'a>,
     spill: [SharedVec<'a, f64>; 2],
     cache: [SharedVec<'a, f64>; 2],
     stamp: [SharedVec<'a, u32>; 2],
@@ -310,13 +325,40 @@ where
     // z̃ = D·r̃ over member h's columns; returns its part of r̃·z̃
     let precondition = |h: usize| unsafe {
         let mut rz = 0.0;
-        for (cols, groups) in split.owned(h).into_iter().zip(split.owned_groups(h)) {
+        for (cols, groups) in split.owned(h) {
             let rt = v.rt.slice(cols.clone());
             let zt = v.zt.write(cols.clone());
             lower.block_product(groups, rt, zt, cols.start, v.spill[h].get());
             rz += rt.iter().zip(zt.iter()).map(|(a, b)| a * b).sum::<f64>();
         }
         rz
+    };
+    // the forward sweep (D + ω·L)·y = x over the interface, the interiors' y given: its two
+    // parts at once (each reads the interiors and itself), then the mixed part
+    let interiors = split.class_columns(0).start..split.class_columns(1).end;
+    let forward_interface = |x: Shared<'_>, y: Shared<'_>| {
+        team.halves(|h| unsafe {
+            let cols = split.class_columns(2 + h);
+            lower.forward(
+                split.class_groups(2 + h),
+                x.slice(cols.clone()),
+                y.slice(interiors.clone()),
+                y.write(cols.clone()),
+                cols.start,
+                v.spill[h].get(),
+            );
+        });
+        team.lead(|| unsafe {
+            let out = y.write(0..y.len);
+            lower.forward(
+                split.class_groups(MIXED),
+                x.read(),
+                &[],
+                out,
+                0,
+                v.spill[0].get(),
+            );
+        });
     };
 
     // r = b − S·x (b itself from a zero start), kept in w for the test and the sweep
@@ -328,14 +370,14 @@ where
             lower.multiply_rows(cols.clone(), v.x.read(), y, cols.start);
         });
         team.lead(|| unsafe {
-            let cols = split.class_columns(2);
+            let cols = split.class_columns(2).start..split.columns();
             let y = v.q.write(0..v.q.len);
             y[cols.clone()].fill(0.0);
             lower.multiply_rows(cols, v.x.read(), y, 0);
         });
     }
     team.halves(|h| unsafe {
-        for range in split.owned(h) {
+        for (range, _) in split.owned(h) {
             let q = v.q.slice(range.clone());
             for ((w, &bi), &qi) in v.w.write(range.clone()).iter_mut().zip(&b[range]).zip(q) {
                 *w = bi - qi;
@@ -355,58 +397,86 @@ where
         let cols = split.class_columns(h);
         let w = v.w.slice(cols.clone());
         let rt = v.rt.write(cols.clone());
-        lower.forward(split.class_groups(h), w, rt, cols.start, v.spill[h].get());
+        lower.forward(
+            split.class_groups(h),
+            w,
+            &[],
+            rt,
+            cols.start,
+            v.spill[h].get(),
+        );
     });
-    team.lead(|| unsafe {
-        let rt = v.rt.write(0..v.rt.len);
-        lower.forward(split.class_groups(2), v.w.read(), rt, 0, v.spill[0].get());
-    });
+    forward_interface(v.w, v.rt);
     team.halves(|h| put(&sums.rz[h], precondition(h)));
     let mut rz = total(&sums.rz);
     let mut beta = 0.0;
-    // for the columns of class h (the interface on the whole vectors): p̃ = z̃ + β·p̃ (β = 0
-    // the first time), p = E⁻ᵀ·p̃ (the sums for earlier groups in `later`, cleared once this
-    // class has read its own), then w = p̃/ω − (2 − ω)/ω·D·p, the forward sweep's input
-    let direction = |h: usize, beta: f64| unsafe {
-        let cols = split.class_columns(h);
-        let (base, whole) = if h == 2 {
-            (0, 0..v.p.len)
-        } else {
-            (cols.start, cols.clone())
-        };
-        let local = cols.start - base..cols.end - base;
-        let spill = v.spill[if h == 2 { 0 } else { h }].get();
-        let (pt, p, later) = (
-            v.pt.write(whole.clone()),
-            v.p.write(whole.clone()),
-            v.later.write(whole.clone()),
-        );
-        let zt = v.zt.slice(cols.clone());
-        for (pi, zi) in pt[local.clone()].iter_mut().zip(zt) {
+    // for the columns of class k: p̃ = z̃ + β·p̃ (β = 0 the first time), then the backward
+    // sweep p = E⁻ᵀ·p̃, which also sets the forward sweep's input w. The sums for earlier
+    // groups gather in `later`, and those the interface's second part sends in `later2`
+    // (its sweep runs beside the first part's, and both reach the interiors): the mixed
+    // part hands the second part its sums so far, and each interior adds the two.
+    let direction = |k: usize, beta: f64| unsafe {
+        let cols = split.class_columns(k);
+        let spill = v.spill[k % 2].get();
+        let pt = v.pt.write(cols.clone());
+        for (pi, zi) in pt.iter_mut().zip(v.zt.slice(cols.clone())) {
             *pi = zi + beta * *pi;
         }
-        let w = v.w.write(whole);
-        lower.backward(split.class_groups(h), pt, p, later, w, base, spill);
-        later[local].fill(0.0);
+        let (p, w) = (v.p.write(cols.clone()), v.w.write(cols.clone()));
+        let (sums, sums_base) = match k {
+            0 | 1 => {
+                let (later, later2) = (v.later.write(cols.clone()), v.later2.write(cols.clone()));
+                for (a, b) in later.iter_mut().zip(later2.iter_mut()) {
+                    *a += *b;
+                    *b = 0.0;
+                }
+                (later, cols.start)
+            }
+            3 => (v.later2.write(0..v.later2.len), 0),
+            _ => (v.later.write(0..v.later.len), 0),
+        };
+        lower.backward(
+            split.class_groups(k),
+            pt,
+            p,
+            w,
+            cols.start,
+            sums,
+            sums_base,
+            spill,
+        );
+        sums[cols.start - sums_base..cols.end - sums_base].fill(0.0);
+        if k == MIXED {
+            let part = split.class_columns(3);
+            for (a, b) in sums[part.clone()].iter_mut().zip(v.later2.write(part)) {
+                *b = *a;
+                *a = 0.0;
+            }
+        }
     };
     for it in 1..=stop.max_iterations {
-        // q = Ẽ·p̃ = p/ω + E⁻¹·w: the interface's backward sweep first (it reaches the
-        // halves' sums), the halves' sweeps, the interface's forward sweep last
-        team.lead(|| direction(2, beta));
+        // q = Ẽ·p̃ = p/ω + E⁻¹·w: the backward sweep from the mixed interface down to the
+        // interiors, then the forward sweep back up
+        team.lead(|| direction(MIXED, beta));
+        team.halves(|h| direction(2 + h, beta));
         team.halves(|h| unsafe {
             direction(h, beta);
             let cols = split.class_columns(h);
             let w = v.w.slice(cols.clone());
             let q = v.q.write(cols.clone());
-            lower.forward(split.class_groups(h), w, q, cols.start, v.spill[h].get());
+            lower.forward(
+                split.class_groups(h),
+                w,
+                &[],
+                q,
+                cols.start,
+                v.spill[h].get(),
+            );
         });
-        team.lead(|| unsafe {
-            let q = v.q.write(0..v.q.len);
-            lower.forward(split.class_groups(2), v.w.read(), q, 0, v.spill[0].get());
-        });
+        forward_interface(v.w, v.q);
         team.halves(|h| unsafe {
             let mut pq = 0.0;
-            for range in split.owned(h) {
+            for (range, _) in split.owned(h) {
                 let (p, pt) = (v.p.slice(range.clone()), v.pt.slice(range.clone()));
                 for ((qi, pi), ti) in v.q.write(range).iter_mut().zip(p).zip(pt) {
                     *qi += pi * inverse_omega;
@@ -426,7 +496,7 @@ where
         let alpha = rz / pq;
         // x += α·p, r̃ −= α·q, z̃ = D·r̃
         team.halves(|h| unsafe {
-            for range in split.owned(h) {
+            for (range, _) in split.owned(h) {
                 let (p, q) = (v.p.slice(range.clone()), v.q.slice(range.clone()));
                 for (xi, pi) in v.x.write(range.clone()).iter_mut().zip(p) {
                     *xi += alpha * pi;
