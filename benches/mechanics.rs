@@ -149,6 +149,7 @@ impl SolveCase {
             &mut p.world.positions,
             &mut p.couplings,
             candidates,
+            &[],
             &self.constants,
             None,
         )

@@ -2,8 +2,9 @@
 //! simulated time into `checkpoint.json` of the run folder, from which `actinet resume`
 //! continues so that the outputs are byte-identical to an uninterrupted run's.
 //!
-//! **What is stored**: the [`World`] (positions, filaments, nucleators, lid, clock and every
-//! ChaCha stream with its word position), the counters and last wall stresses of the
+//! **What is stored**: the [`World`] (positions, filaments, nucleators, lid, clock, every
+//! ChaCha stream with its word position, and the couplings' forces of the last step where the
+//! next step's solve starts), the counters and last wall stresses of the
 //! [`crate::engine::Simulation`], the byte lengths of `timeseries.csv` and `positions.csv` at
 //! the checkpoint, the wall time so far, the scene warnings and the resolved scene itself.
 //! Everything else the stepper holds is scratch rebuilt within a step.

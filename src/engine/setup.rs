@@ -22,6 +22,7 @@ pub fn initial_world(scene: &Scene) -> World {
             .nucleators
             .as_ref()
             .map(|_| rng::stream(seed, Purpose::NucleatorCreation, 0)),
+        contact_forces: Default::default(),
     };
     for f in &scene.filaments {
         let dir = Vector3::from(f.direction).normalize();

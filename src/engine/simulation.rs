@@ -9,6 +9,7 @@ use super::mechanics::{
     Candidates, FilamentInput, Mechanics, MechanicsOutcome, StepConstants, LENGTH_TOLERANCE,
 };
 use super::nucleation::{self, BottomSegments};
+use super::warm_start;
 use crate::error::NumericsError;
 use crate::model::{Filament, World};
 use crate::physics::confinement::Walls;
@@ -113,6 +114,8 @@ pub struct Simulation {
     mechanics: Mechanics,
     contacts: ContactSearch,
     couplings: Vec<Coupling>,
+    /// Per coupling of the step, where its solve starts (`solver.warm_start`).
+    warm: Vec<[f64; 3]>,
     candidates: Vec<Candidate>,
     bottom: BottomSegments,
     tip_contact: Vec<Vector3<f64>>,
@@ -204,6 +207,7 @@ impl Simulation {
             mechanics: Mechanics::default(),
             contacts: ContactSearch::default(),
             couplings: Vec::new(),
+            warm: Vec::new(),
             candidates: Vec::new(),
             bottom: BottomSegments::default(),
             tip_contact: Vec::new(),
@@ -336,13 +340,33 @@ impl Simulation {
             stiffness: self.steric.map_or(0.0, |s| s.stiffness),
             contact: self.steric.map_or(0.0, |s| s.contact),
         };
+        let warm_start = self.scene.solver.warm_start;
+        if warm_start {
+            warm_start::recall(
+                &self.world.contact_forces,
+                &self.couplings,
+                &self.world.filaments,
+                &mut self.warm,
+            );
+        }
         let out = self.mechanics.solve(
             &mut self.world.positions,
             &mut self.couplings,
             candidates,
+            if warm_start { &self.warm } else { &[] },
             &c,
             pool,
         );
+        if warm_start {
+            warm_start::remember(
+                &mut self.world.contact_forces,
+                &self.couplings,
+                self.mechanics.coupling_forces(),
+                &self.world.filaments,
+            );
+        } else {
+            self.world.contact_forces.clear();
+        }
         // contact forces at the end of the step, for the growth law
         self.tip_contact.clear();
         self.tip_contact

@@ -23,6 +23,10 @@ pub struct World {
     pub next_nucleator_id: u64,
     /// The nucleator-creation stream.
     pub creation_rng: Option<rand_chacha::ChaCha8Rng>,
+    /// The couplings' forces at the end of the last step, where the next step's solve starts
+    /// (`solver.warm_start`; empty without it, and in checkpoints written before it existed).
+    #[serde(default)]
+    pub contact_forces: crate::model::ContactForces,
 }
 
 impl Clone for World {
@@ -36,6 +40,7 @@ impl Clone for World {
             nucleators: Vec::new(),
             next_nucleator_id: 0,
             creation_rng: None,
+            contact_forces: Default::default(),
         };
         w.clone_from(self);
         w
@@ -51,6 +56,7 @@ impl Clone for World {
         self.nucleators.clone_from(&source.nucleators);
         self.next_nucleator_id = source.next_nucleator_id;
         self.creation_rng.clone_from(&source.creation_rng);
+        self.contact_forces.clone_from(&source.contact_forces);
     }
 }
 

@@ -155,6 +155,11 @@ pub struct SolverParams {
     /// tolerance, not the tolerance. 1 = Gauss–Seidel; the default 0.7 takes 13–16 % fewer
     /// iterations on the reference network (BENCHMARKS.md).
     pub relaxation: f64,
+    /// Start each step's solve from the couplings' forces at the end of the last step (a
+    /// coupling new in the step starts from 0). It changes only where the conjugate gradient
+    /// starts, not the tolerance it meets; false = every step starts from 0, as all did
+    /// before this key existed (BENCHMARKS.md measures the difference).
+    pub warm_start: bool,
 }
 
 impl Default for SolverParams {
@@ -165,6 +170,7 @@ impl Default for SolverParams {
             contact_iterations: 16,
             brownian_tolerance: None,
             relaxation: 0.7,
+            warm_start: true,
         }
     }
 }

@@ -115,7 +115,8 @@ pub(super) struct ContactSpace {
     group_block: Vec<f64>,
     /// Column forces μ (pN, or pN·µm for an angle).
     mu: Vec<f64>,
-    /// μ of every coupling after the last solve, the warm start of the next one in the step.
+    /// μ of every coupling after the last solve, the warm start of the next one in the step
+    /// (and, through [`crate::engine::warm_start`], of the next step).
     coupling_mu: Vec<[f64; 3]>,
     /// Vertices some column touches (ascending), and per touched vertex the terms k_c·g_c(v)
     /// of its columns (CSR over `terms`), to gather the full-system residual.
@@ -149,10 +150,19 @@ pub(super) struct Stop<'a> {
 }
 
 impl ContactSpace {
-    /// Clears the warm starts (call at the start of each step, with the step's couplings).
-    pub(super) fn begin_step(&mut self, couplings: usize) {
+    /// Sets the warm starts at the start of a step: per coupling of the step, `warm` (0 for
+    /// the couplings beyond it).
+    pub(super) fn begin_step(&mut self, couplings: usize, warm: &[[f64; 3]]) {
         self.coupling_mu.clear();
+        self.coupling_mu
+            .extend_from_slice(&warm[..warm.len().min(couplings)]);
         self.coupling_mu.resize(couplings, [0.0; 3]);
+    }
+
+    /// μ of every coupling of the step after its last solve (pN, or pN·µm for an angle; 3
+    /// components for an isotropic coupling, 1 for a rank-one).
+    pub(super) fn coupling_forces(&self) -> &[[f64; 3]] {
+        &self.coupling_mu
     }
 
     /// Number of columns (0: the blocks alone are the exact solve).

@@ -235,6 +235,12 @@ impl Mechanics {
         &self.dx
     }
 
+    /// Per coupling of the last step, its column force after the last solve (pN, or pN·µm for
+    /// an angular spring; the 3 components of an isotropic coupling, 1 of a rank-one).
+    pub fn coupling_forces(&self) -> &[[f64; 3]] {
+        self.contact_space.coupling_forces()
+    }
+
     /// ‖b − A·Δx‖₂/‖b‖₂ of the last solve with the full operator (a check of the solver).
     pub fn true_relative_residual(&self, couplings: &[Coupling]) -> f64 {
         let mut ax = vec![0.0; self.dx.len()];
@@ -335,12 +341,16 @@ impl Mechanics {
     }
 
     /// Second half of a step: solves with contacts iterated to consistency, moves `positions`
-    /// and restores segment lengths. `couplings` come from the start-of-step positions.
+    /// and restores segment lengths. `couplings` come from the start-of-step positions; the
+    /// first solve starts from the column forces `warm` (per coupling, as
+    /// [`Mechanics::coupling_forces`] gives them; 0 for those beyond it: `&[]` is a cold
+    /// start).
     pub fn solve(
         &mut self,
         positions: &mut [Vector3<f64>],
         couplings: &mut Vec<Coupling>,
         candidates: Candidates<'_>,
+        warm: &[[f64; 3]],
         c: &StepConstants,
         pool: Option<&rayon::ThreadPool>,
     ) -> MechanicsOutcome {
@@ -371,7 +381,7 @@ impl Mechanics {
             flags.clear();
             flags.resize(nf, true);
         }
-        self.contact_space.begin_step(couplings.len());
+        self.contact_space.begin_step(couplings.len(), warm);
         self.assign_sides();
         for solve in 0..iterations {
             out.solves = solve + 1;
