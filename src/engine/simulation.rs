@@ -347,6 +347,7 @@ impl Simulation {
                 &self.couplings,
                 &self.world.filaments,
                 &mut self.warm,
+                pool,
             );
         }
         let out = self.mechanics.solve(
@@ -363,6 +364,7 @@ impl Simulation {
                 &self.couplings,
                 self.mechanics.coupling_forces(),
                 &self.world.filaments,
+                pool,
             );
         } else {
             self.world.contact_forces.clear();

@@ -8,6 +8,7 @@
 use super::coupling::{Coupling, CouplingKind};
 use crate::model::contact_forces::ForceKey;
 use crate::model::{ContactForces, Filament};
+use rayon::prelude::*;
 
 /// Components of a coupling's column force: 1 for rank one, 3 for isotropic.
 fn components(cp: &Coupling) -> u8 {
@@ -36,30 +37,52 @@ fn key(cp: &Coupling, axis: u8, filaments: &[Filament]) -> ForceKey {
     (ia, va, ib, vb, component)
 }
 
+/// Couplings per job of the parallel lookup: enough that dispatch costs little, few enough
+/// that the two threads share the work evenly.
+const LOOKUP_CHUNK: usize = 2048;
+
 /// Per coupling of `couplings` (built on `filaments`), the force it had at the end of the last
-/// step, or 0 (a new coupling), into `out`.
+/// step, or 0 (a new coupling), into `out`; on `pool` when there are several chunks (each
+/// entry is looked up on its own, so the result does not depend on the threads).
 pub fn recall(
     kept: &ContactForces,
     couplings: &[Coupling],
     filaments: &[Filament],
     out: &mut Vec<[f64; 3]>,
+    pool: Option<&rayon::ThreadPool>,
 ) {
-    out.clear();
-    out.extend(couplings.iter().map(|cp| {
+    let force_of = |cp: &Coupling| {
         let mut force = [0.0; 3];
         for axis in 0..components(cp) {
             force[axis as usize] = kept.get(key(cp, axis, filaments)).unwrap_or(0.0);
         }
         force
-    }));
+    };
+    out.clear();
+    out.resize(couplings.len(), [0.0; 3]);
+    let lookup = |(out, couplings): (&mut [[f64; 3]], &[Coupling])| {
+        for (o, cp) in out.iter_mut().zip(couplings) {
+            *o = force_of(cp);
+        }
+    };
+    match pool {
+        Some(p) if couplings.len() > LOOKUP_CHUNK => p.install(|| {
+            out.par_chunks_mut(LOOKUP_CHUNK)
+                .zip(couplings.par_chunks(LOOKUP_CHUNK))
+                .for_each(lookup)
+        }),
+        _ => lookup((out, couplings)),
+    }
 }
 
-/// Keeps the end-of-step `forces` of `couplings` (built on `filaments`) for the next step.
+/// Keeps the end-of-step `forces` of `couplings` (built on `filaments`) for the next step,
+/// sorting them on `pool` if given.
 pub fn remember(
     kept: &mut ContactForces,
     couplings: &[Coupling],
     forces: &[[f64; 3]],
     filaments: &[Filament],
+    pool: Option<&rayon::ThreadPool>,
 ) {
     kept.replace(
         couplings
@@ -69,5 +92,6 @@ pub fn remember(
             .flat_map(|(cp, f)| {
                 (0..components(cp)).map(move |axis| (key(cp, axis, filaments), f[axis as usize]))
             }),
+        pool,
     );
 }

@@ -3,6 +3,7 @@
 //! gradient starts, yet that decides the bits of every later state, so they are part of the
 //! state a checkpoint stores.
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Which coupling a force belongs to, independent of the step's vertex numbering: the
@@ -16,8 +17,11 @@ pub type ForceKey = (u64, u32, u64, u32, u8);
 pub struct ContactForces {
     /// (key, column force in pN, or pN·µm for an angular spring), ascending by key; stored as
     /// flat JSON arrays `[id_a, vertex_a, id_b, vertex_b, component, force]`.
-    entries: Vec<(u64, u32, u64, u32, u8, f64)>,
+    entries: Vec<Entry>,
 }
+
+/// A kept force: its key's five fields, then the force.
+type Entry = (u64, u32, u64, u32, u8, f64);
 
 impl Clone for ContactForces {
     fn clone(&self) -> Self {
@@ -49,13 +53,21 @@ impl ContactForces {
     }
 
     /// Replaces the forces by `forces` (any order; of a repeated key the smallest force is
-    /// kept), reusing the storage.
-    pub fn replace(&mut self, forces: impl Iterator<Item = (ForceKey, f64)>) {
+    /// kept), reusing the storage; sorts them on `pool` if given. Entries the order cannot
+    /// tell apart are bit-identical, so the result does not depend on the threads.
+    pub fn replace(
+        &mut self,
+        forces: impl Iterator<Item = (ForceKey, f64)>,
+        pool: Option<&rayon::ThreadPool>,
+    ) {
         self.entries.clear();
         self.entries
             .extend(forces.map(|((a, i, b, j, c), f)| (a, i, b, j, c, f)));
-        self.entries
-            .sort_unstable_by(|x, y| key(x).cmp(&key(y)).then(x.5.total_cmp(&y.5)));
+        let order = |x: &Entry, y: &Entry| key(x).cmp(&key(y)).then(x.5.total_cmp(&y.5));
+        match pool {
+            Some(p) => p.install(|| self.entries.par_sort_unstable_by(order)),
+            None => self.entries.sort_unstable_by(order),
+        }
         self.entries.dedup_by_key(|e| key(e));
     }
 
@@ -68,7 +80,7 @@ impl ContactForces {
     }
 }
 
-fn key(e: &(u64, u32, u64, u32, u8, f64)) -> ForceKey {
+fn key(e: &Entry) -> ForceKey {
     (e.0, e.1, e.2, e.3, e.4)
 }
 
@@ -86,6 +98,7 @@ mod tests {
                 ((1, 0, 2, 4, 3), 1.0),
             ]
             .into_iter(),
+            None,
         );
         assert_eq!(f.len(), 3);
         assert_eq!(f.get((3, 1, 7, 2, 0)), Some(-0.5));
@@ -99,9 +112,9 @@ mod tests {
     fn a_repeated_key_keeps_one_force_whatever_the_order() {
         let forces = [((1, 0, 2, 0, 0), 3.0), ((1, 0, 2, 0, 0), -1.0)];
         let mut a = ContactForces::default();
-        a.replace(forces.into_iter());
+        a.replace(forces.into_iter(), None);
         let mut b = ContactForces::default();
-        b.replace(forces.into_iter().rev());
+        b.replace(forces.into_iter().rev(), None);
         assert_eq!(a, b);
         assert_eq!(a.len(), 1);
         assert_eq!(a.get((1, 0, 2, 0, 0)), Some(-1.0));

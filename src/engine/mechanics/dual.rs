@@ -126,9 +126,13 @@ pub(super) struct ContactSpace {
     /// Position of a vertex in `touched` while indexing (u32::MAX otherwise).
     vertex_position: Vec<u32>,
     team: team::Workspace,
-    /// Scratch, kept to reuse its storage: fill cursors of `index`, and per thread the dense
+    /// Scratch, kept to reuse its storage: fill cursors of `index`, its ordering of the
+    /// columns (bucket starts, the order, the reordered columns), and per thread the dense
     /// inverse and unit vector of `factor_groups`.
     fill: Vec<u32>,
+    bucket_start: Vec<u32>,
+    order: Vec<u32>,
+    sorted_columns: Vec<Column>,
     group_scratch: [[Vec<f64>; 2]; 2],
     /// The columns are ordered in five classes (module doc): those coupling only filaments of
     /// side 0, only of side 1, the interface's two parts and its mixed rest. Columns and
@@ -210,12 +214,10 @@ impl ContactSpace {
         for f in 0..filaments {
             self.slot_start[f + 1] += self.slot_start[f];
         }
-        // by class, then the columns of one pair of filaments consecutive, in coupling order
-        // (the key is unique, so the unstable sort, which needs no buffer, is deterministic):
+        // by class, then the columns of one pair of filaments consecutive, in coupling order:
         // they form one block of the preconditioner
         let class = |c: &Column| column_class(c.filaments.map(|f| side[f as usize]));
-        self.columns
-            .sort_unstable_by_key(|c| (class(c), c.filaments, c.coupling, c.axis));
+        self.order_by_class_and_pair(&class, filaments);
         self.group_start.clear();
         self.class_columns = [0; 4];
         self.class_groups = [0; 4];
@@ -251,17 +253,16 @@ impl ContactSpace {
         }
         const NONE: u32 = u32::MAX;
         self.vertex_position.resize(vertices, NONE);
-        self.touched.clear();
         for col in &self.columns {
             let cp = &couplings[col.coupling as usize];
             for &v in &cp.vertex[..cp.len as usize] {
-                if self.vertex_position[v as usize] == NONE {
-                    self.vertex_position[v as usize] = 0;
-                    self.touched.push(v);
-                }
+                self.vertex_position[v as usize] = 0;
             }
         }
-        self.touched.sort_unstable();
+        // ascending by a scan of the marks (cheaper than sorting the touched vertices)
+        self.touched.clear();
+        self.touched
+            .extend((0..vertices as u32).filter(|&v| self.vertex_position[v as usize] != NONE));
         self.term_start.clear();
         self.term_start.resize(self.touched.len() + 1, 0);
         for (i, &v) in self.touched.iter().enumerate() {
@@ -301,6 +302,43 @@ impl ContactSpace {
                 .iter()
                 .map(|c| self.coupling_mu[c.coupling as usize][c.axis as usize]),
         );
+    }
+
+    /// Orders the columns, listed in coupling order (and axis order within a coupling), by
+    /// (`class`, first filament, second filament, coupling, axis): a stable counting sort on
+    /// (class, first filament), then each bucket by its second filament, stably. Linear in the
+    /// columns (plus the buckets), and the same order as a full sort on that key.
+    fn order_by_class_and_pair(&mut self, class: &impl Fn(&Column) -> usize, filaments: usize) {
+        let bucket = |c: &Column| class(c) * filaments + c.filaments[0] as usize;
+        let starts = &mut self.bucket_start;
+        starts.clear();
+        starts.resize((team::MIXED + 1) * filaments + 1, 0);
+        for col in &self.columns {
+            starts[bucket(col) + 1] += 1;
+        }
+        for b in 1..starts.len() {
+            starts[b] += starts[b - 1];
+        }
+        let fill = &mut self.fill;
+        fill.clear();
+        fill.extend_from_slice(&starts[..starts.len() - 1]);
+        self.order.clear();
+        self.order.resize(self.columns.len(), 0);
+        for (i, col) in self.columns.iter().enumerate() {
+            let b = bucket(col);
+            self.order[fill[b] as usize] = i as u32;
+            fill[b] += 1;
+        }
+        let columns = &self.columns;
+        for b in starts.windows(2) {
+            // the index in the key keeps the coupling order (the columns were listed in it)
+            self.order[b[0] as usize..b[1] as usize]
+                .sort_unstable_by_key(|&i| (columns[i as usize].filaments[1], i));
+        }
+        self.sorted_columns.clear();
+        self.sorted_columns
+            .extend(self.order.iter().map(|&i| columns[i as usize]));
+        std::mem::swap(&mut self.columns, &mut self.sorted_columns);
     }
 
     /// rhs ← rhs − G·K·ρ: adds the couplings' start-of-step forces to the own forces.
@@ -1322,6 +1360,39 @@ mod tests {
                 prop_assert_eq!(rel.to_bits(), rel_early.to_bits());
                 prop_assert_eq!((s0.to_bits(), s1.to_bits()), (e0.to_bits(), e1.to_bits()));
             }
+        }
+
+        #[test]
+        fn the_counting_sort_orders_the_columns_as_the_full_key_does(
+            seed in 0u64..u64::MAX,
+            filaments in 1usize..40,
+            couplings in 0usize..300,
+        ) {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let side: Vec<u8> = (0..filaments).map(|_| (rng.next_u32() % 4) as u8).collect();
+            let mut space = ContactSpace::default();
+            // listed as `index` lists them: in coupling order, 1 or 3 axes per coupling
+            for coupling in 0..couplings as u32 {
+                let a = rng.next_u32() % filaments as u32;
+                let b = rng.next_u32() % filaments as u32;
+                for axis in 0..[1, 3][(rng.next_u32() % 2) as usize] {
+                    space.columns.push(Column {
+                        coupling,
+                        axis,
+                        filaments: [a.min(b), a.max(b)],
+                        ..Column::default()
+                    });
+                }
+            }
+            let class = |c: &Column| column_class(c.filaments.map(|f| side[f as usize]));
+            let mut expected = space.columns.clone();
+            expected.sort_unstable_by_key(|c| (class(c), c.filaments, c.coupling, c.axis));
+            space.order_by_class_and_pair(&class, filaments);
+            let key = |c: &Column| (c.coupling, c.axis);
+            prop_assert_eq!(
+                space.columns.iter().map(key).collect::<Vec<_>>(),
+                expected.iter().map(key).collect::<Vec<_>>()
+            );
         }
     }
 }

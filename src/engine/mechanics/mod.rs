@@ -139,6 +139,8 @@ pub struct Mechanics {
     dirty: Vec<bool>,
     /// Filaments of the couplings re-linearised in the last solve.
     relinearized: Vec<u32>,
+    /// Per coupling, whether its linear model missed the end-of-step distance.
+    missed: Vec<bool>,
     /// Per filament, its sides of the median x (bit 0) and y (bit 1) of the filaments' ends at
     /// the start of the step (the contact-space solve orders its columns by them), and the
     /// scratch that finds them.
@@ -206,6 +208,35 @@ fn run_jobs<T: Send, R: Send>(
             results.into_iter().for_each(reduce);
         }
         _ => jobs.for_each(|job| reduce(f(job))),
+    }
+}
+
+/// Items per job of [`flag_each`].
+const FLAG_CHUNK: usize = 2048;
+
+/// `flags[i] = test(items[i])` for every item: on `pool` in chunks when there are several
+/// (each flag is computed on its own, so they do not depend on the threads).
+fn flag_each<T: Sync>(
+    pool: Option<&rayon::ThreadPool>,
+    items: &[T],
+    flags: &mut Vec<bool>,
+    test: impl Fn(&T) -> bool + Sync,
+) {
+    flags.clear();
+    flags.resize(items.len(), false);
+    let run = |(flags, items): (&mut [bool], &[T])| {
+        for (f, item) in flags.iter_mut().zip(items) {
+            *f = test(item);
+        }
+    };
+    match pool {
+        Some(p) if items.len() > FLAG_CHUNK => p.install(|| {
+            flags
+                .par_chunks_mut(FLAG_CHUNK)
+                .zip(items.par_chunks(FLAG_CHUNK))
+                .for_each(run)
+        }),
+        _ => run((flags, items)),
     }
 }
 
@@ -386,12 +417,11 @@ impl Mechanics {
         for solve in 0..iterations {
             out.solves = solve + 1;
             let last = solve + 1 == iterations;
-            if let Some(bad) = self.assemble_and_factor(positions, c, pool) {
+            if let Some(bad) = self.factor_and_index(positions, couplings, c, pool) {
                 out.not_positive_definite = Some(bad);
                 return out;
             }
             let space = &mut self.contact_space;
-            space.index(couplings, &self.side, nv);
             self.rhs.clone_from(&self.own);
             space.add_column_forces(couplings, &mut self.rhs);
             space.filament_products(&self.blocks, couplings, &self.own, &self.dirty, pool);
@@ -446,20 +476,24 @@ impl Mechanics {
                     }
                 }
             }
-            for cp in couplings.iter_mut().filter(|cp| cp.unilateral) {
-                // a steric contact whose linear model misses the true end-of-step distance by
-                // more than CONTACT_TOLERANCE·2r is re-linearised about the end of the step
-                // and the step solved again; one whose linearisation keeps moving (a closest
-                // point hopping between segment ends) is frozen after MAX_RELINEARIZATIONS
-                if cp.relinearized >= MAX_RELINEARIZATIONS {
-                    continue;
+            // a steric contact whose linear model misses the true end-of-step distance by
+            // more than CONTACT_TOLERANCE·2r is re-linearised about the end of the step and
+            // the step solved again; one whose linearisation keeps moving (a closest point
+            // hopping between segment ends) is frozen after MAX_RELINEARIZATIONS
+            let dx = &self.dx;
+            let misses = |cp: &Coupling| {
+                cp.unilateral && cp.relinearized < MAX_RELINEARIZATIONS && {
+                    let predicted = cp.residual_after(dx) + cp.contact;
+                    let d = cp.true_distance(positions);
+                    (d - predicted).abs() > CONTACT_TOLERANCE * cp.contact
                 }
-                let predicted = cp.residual_after(&self.dx) + cp.contact;
-                let d = cp.true_distance(positions);
-                if (d - predicted).abs() > CONTACT_TOLERANCE * cp.contact {
-                    changed = true;
-                    // the last solve stands: its contacts must stay those it was solved with
-                    if !last {
+            };
+            flag_each(pool, couplings, &mut self.missed, misses);
+            if self.missed.contains(&true) {
+                changed = true;
+                // the last solve stands: its contacts must stay those it was solved with
+                if !last {
+                    for (cp, _) in couplings.iter_mut().zip(&self.missed).filter(|(_, &m)| m) {
                         cp.relinearize_steric(positions, &self.dx, &self.pinned);
                         self.relinearized.push(cp.filament[0]);
                         self.relinearized.push(cp.filament[2]);
@@ -590,6 +624,39 @@ impl Mechanics {
     /// Assembles and factorises the own block and right-hand side (`own`) of every filament
     /// marked in `refactor` (the others keep theirs). Returns a filament whose block is not
     /// positive definite.
+    /// [`Mechanics::assemble_and_factor`] and the contact space's column index, which need
+    /// nothing of each other: on `pool` the index runs on one thread while the other starts
+    /// on the filaments' factorisations (each result is the same as when they run in turn).
+    fn factor_and_index(
+        &mut self,
+        positions: &[Vector3<f64>],
+        couplings: &[Coupling],
+        c: &StepConstants,
+        pool: Option<&rayon::ThreadPool>,
+    ) -> Option<u32> {
+        let nv = positions.len();
+        let mut space = std::mem::take(&mut self.contact_space);
+        let side = std::mem::take(&mut self.side);
+        let bad = match pool {
+            Some(p) if self.blocks.len() >= MIN_PARALLEL_JOBS => {
+                p.install(|| {
+                    rayon::join(
+                        || space.index(couplings, &side, nv),
+                        || self.assemble_and_factor(positions, c, pool),
+                    )
+                })
+                .1
+            }
+            _ => {
+                space.index(couplings, &side, nv);
+                self.assemble_and_factor(positions, c, pool)
+            }
+        };
+        self.contact_space = space;
+        self.side = side;
+        bad
+    }
+
     fn assemble_and_factor(
         &mut self,
         positions: &[Vector3<f64>],
