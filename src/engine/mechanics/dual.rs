@@ -1056,13 +1056,21 @@ impl Lower<'_> {
 /// `scratch` holds the product.
 #[inline]
 fn apply_inverse(inv: &[f64], x: &mut [f64], scratch: &mut Vec<f64>) {
-    let m = x.len();
-    if m == 1 {
-        x[0] *= inv[0];
-        return;
+    // the common sizes with their loops unrolled (the same sums, in the same order)
+    match x.len() {
+        1 => x[0] *= inv[0],
+        2 => apply_small_inverse::<2>(inv, x),
+        3 => apply_small_inverse::<3>(inv, x),
+        4 => apply_small_inverse::<4>(inv, x),
+        _ => apply_any_inverse(inv, x, scratch),
     }
+}
+
+/// [`apply_inverse`] for a block of any size m ≥ 1.
+fn apply_any_inverse(inv: &[f64], x: &mut [f64], scratch: &mut Vec<f64>) {
+    let m = x.len();
     let product = |row: &[f64]| row.iter().zip(x.iter()).map(|(a, b)| a * b).sum::<f64>();
-    // small blocks (nearly all) through the stack, larger ones through `scratch`
+    // small blocks through the stack, larger ones through `scratch`
     const SMALL: usize = 8;
     if m <= SMALL {
         let mut y = [0.0; SMALL];
@@ -1077,6 +1085,17 @@ fn apply_inverse(inv: &[f64], x: &mut [f64], scratch: &mut Vec<f64>) {
     scratch.clear();
     scratch.extend(inv[..m * m].chunks_exact(m).map(product));
     x.copy_from_slice(scratch);
+}
+
+/// [`apply_inverse`] for a block of a size `M` known at compile time.
+#[inline(always)]
+fn apply_small_inverse<const M: usize>(inv: &[f64], x: &mut [f64]) {
+    let v: [f64; M] = x[..M].try_into().expect("a block of M columns");
+    let mut y = [0.0; M];
+    for (yi, row) in y.iter_mut().zip(inv[..M * M].chunks_exact(M)) {
+        *yi = row.iter().zip(&v).map(|(a, b)| a * b).sum::<f64>();
+    }
+    x.copy_from_slice(&y);
 }
 
 /// x ← (L·Lᵀ)⁻¹·x for a dense row-major Cholesky factor L of size x.len() (at the start of `l`).
@@ -1360,6 +1379,21 @@ mod tests {
                 prop_assert_eq!(rel.to_bits(), rel_early.to_bits());
                 prop_assert_eq!((s0.to_bits(), s1.to_bits()), (e0.to_bits(), e1.to_bits()));
             }
+        }
+
+        #[test]
+        fn the_unrolled_block_products_are_the_general_ones_bit_for_bit(
+            m in 2usize..=4,
+            values in proptest::collection::vec(-1e3f64..1e3, 20),
+        ) {
+            let inv = &values[..m * m];
+            let x: Vec<f64> = values[16..16 + m].to_vec();
+            let mut scratch = Vec::new();
+            let (mut unrolled, mut general) = (x.clone(), x);
+            apply_inverse(inv, &mut unrolled, &mut scratch);
+            apply_any_inverse(inv, &mut general, &mut scratch);
+            let bits = |v: &[f64]| v.iter().map(|e| e.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(bits(&unrolled), bits(&general));
         }
 
         #[test]
