@@ -206,6 +206,17 @@ fn measure_all(
     Ok(rows)
 }
 
+/// The cost axis's range: from just below the lowest point to 4× the highest, so that the
+/// legend has the upper part of the plot to itself.
+fn headroom(series: &[Series]) -> (f64, f64) {
+    let ys = (series.iter().flat_map(|se| se.points.iter().map(|p| p.1)))
+        .filter(|y| y.is_finite() && *y > 0.0);
+    let (lo, hi) = ys.fold((f64::INFINITY, 0.0_f64), |(lo, hi), y| {
+        (lo.min(y), hi.max(y))
+    });
+    (lo / 1.25, hi * 4.0)
+}
+
 /// Writes the CSV, the plot and the Markdown table.
 fn report(
     out: &Path,
@@ -286,8 +297,22 @@ fn report(
     let figure = Figure {
         panels: vec![Panel {
             title: Some("cost of a step against N (bench scene, steric on)".into()),
-            x: Axis::log("filaments N (11 vertices each)"),
-            y: Axis::log("µs per vertex-step"),
+            x: Axis {
+                // a margin on both sides, so that the smallest and largest N sit inside
+                range: rows
+                    .iter()
+                    .map(|r| r.n as f64)
+                    .fold(None, |acc: Option<(f64, f64)>, n| {
+                        Some(acc.map_or((n, n), |(lo, hi)| (lo.min(n), hi.max(n))))
+                    })
+                    .map(|(lo, hi)| (lo / 1.25, hi * 1.25)),
+                ..Axis::log("filaments N (11 vertices each)")
+            },
+            y: Axis {
+                // headroom above the C++ engine's points for the legend
+                range: Some(headroom(&series)),
+                ..Axis::log("µs per vertex-step")
+            },
             series,
         }],
         columns: 1,

@@ -96,7 +96,14 @@ fn draw_panel<DB: DrawingBackend>(
         p.series.iter().flat_map(|se| visible(se, p).map(|q| q.1)),
     )
     .ok_or_else(|| PanelError::Empty(format!("panel {:?}: no point to draw", p.y.label)))?;
-    let corner = legend_corner(p, xr, yr);
+    let (w, h) = area.dim_in_pixel();
+    // the plot area inside the chart's margins, label areas and title (see `chart`)
+    let title = if p.title.is_some() { 40.0 } else { 0.0 };
+    let plot_px = (
+        (w as f64 - (14.0 + 28.0 + 100.0) * s).max(1.0),
+        (h as f64 - (2.0 * 14.0 + 70.0 + title) * s).max(1.0),
+    );
+    let corner = legend_corner(p, xr, yr, legend_extent(p, plot_px, s));
     let lin = |r: (f64, f64)| r.0..r.1;
     let log = |r: (f64, f64)| {
         let (bold, light) = log_ticks(r);
@@ -145,8 +152,28 @@ fn log_ticks(r: (f64, f64)) -> (Vec<f64>, Vec<f64>) {
     (bold, light)
 }
 
-/// The corner of the plot area with the fewest points, for the legend.
-fn legend_corner(p: &Panel, xr: (f64, f64), yr: (f64, f64)) -> SeriesLabelPosition {
+/// The legend's width and height as fractions of the plot area (`plot_px`, pixels), from its
+/// longest label and its number of entries at the legend font (19 px × s, glyphs ≈ 0.55 em
+/// wide on average) with the margins and the sample mark `chart` draws; at most the whole area.
+fn legend_extent(p: &Panel, plot_px: (f64, f64), s: f64) -> (f64, f64) {
+    let labels: Vec<&String> = p.series.iter().filter_map(|se| se.label.as_ref()).collect();
+    let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64;
+    let width = (2.0 * 8.0 + 30.0 + 8.0) * s + longest * 0.55 * 19.0 * s;
+    let height = 2.0 * 8.0 * s + labels.len() as f64 * 1.3 * 19.0 * s;
+    (
+        (width / plot_px.0 + 0.02).min(1.0),
+        (height / plot_px.1 + 0.02).min(1.0),
+    )
+}
+
+/// The corner of the plot area whose legend-sized box (`extent`: width and height as
+/// fractions of the area) covers the fewest points, for the legend.
+fn legend_corner(
+    p: &Panel,
+    xr: (f64, f64),
+    yr: (f64, f64),
+    extent: (f64, f64),
+) -> SeriesLabelPosition {
     let unit = |v: f64, r: (f64, f64), log: bool| {
         if log {
             (v / r.0).ln() / (r.1 / r.0).ln()
@@ -155,13 +182,21 @@ fn legend_corner(p: &Panel, xr: (f64, f64), yr: (f64, f64)) -> SeriesLabelPositi
         }
     };
     // candidate boxes in unit coordinates (x0, x1, y0, y1), in order of preference
+    let (bw, bh) = extent;
+    let (mid0, mid1) = (0.5 - bh / 2.0, 0.5 + bh / 2.0);
     let boxes = [
-        (SeriesLabelPosition::UpperLeft, (0.0, 0.45, 0.7, 1.0)),
-        (SeriesLabelPosition::UpperRight, (0.55, 1.0, 0.7, 1.0)),
-        (SeriesLabelPosition::LowerRight, (0.55, 1.0, 0.0, 0.3)),
-        (SeriesLabelPosition::LowerLeft, (0.0, 0.45, 0.0, 0.3)),
-        (SeriesLabelPosition::MiddleRight, (0.55, 1.0, 0.35, 0.65)),
-        (SeriesLabelPosition::MiddleLeft, (0.0, 0.45, 0.35, 0.65)),
+        (SeriesLabelPosition::UpperLeft, (0.0, bw, 1.0 - bh, 1.0)),
+        (
+            SeriesLabelPosition::UpperRight,
+            (1.0 - bw, 1.0, 1.0 - bh, 1.0),
+        ),
+        (SeriesLabelPosition::LowerRight, (1.0 - bw, 1.0, 0.0, bh)),
+        (SeriesLabelPosition::LowerLeft, (0.0, bw, 0.0, bh)),
+        (
+            SeriesLabelPosition::MiddleRight,
+            (1.0 - bw, 1.0, mid0, mid1),
+        ),
+        (SeriesLabelPosition::MiddleLeft, (0.0, bw, mid0, mid1)),
     ];
     let mut count = [0usize; 6];
     for se in &p.series {
@@ -378,7 +413,44 @@ where
 
 #[cfg(test)]
 mod tests {
-    use super::{log_ticks, tick};
+    use super::{legend_corner, legend_extent, log_ticks, tick};
+    use crate::plot::{Axis, Mark, Panel, Series};
+    use plotters::prelude::SeriesLabelPosition;
+
+    fn panel_with(label: &str, points: Vec<(f64, f64)>) -> Panel {
+        Panel {
+            title: None,
+            x: Axis::linear("x"),
+            y: Axis::linear("y"),
+            series: vec![Series {
+                label: Some(label.into()),
+                points,
+                mark: Mark::Points,
+                color: 0,
+            }],
+        }
+    }
+
+    #[test]
+    fn the_legend_avoids_the_points_under_its_whole_box() {
+        let p = panel_with("an entry", vec![(0.5, 0.85)]);
+        let unit = (0.0, 1.0);
+        // a box 45 % wide misses the point, one 60 % wide covers it
+        let narrow = legend_corner(&p, unit, unit, (0.45, 0.3));
+        assert!(matches!(narrow, SeriesLabelPosition::UpperLeft));
+        let wide = legend_corner(&p, unit, unit, (0.6, 0.3));
+        assert!(!matches!(wide, SeriesLabelPosition::UpperLeft));
+    }
+
+    #[test]
+    fn the_legend_grows_with_its_longest_label_and_its_entries() {
+        let short = legend_extent(&panel_with("a", vec![]), (800.0, 400.0), 1.0);
+        let long = legend_extent(&panel_with(&"a".repeat(60), vec![]), (800.0, 400.0), 1.0);
+        assert!(long.0 > short.0 + 0.5 && long.0 <= 1.0 && long.1 == short.1);
+        let mut two = panel_with("a", vec![]);
+        two.series.push(two.series[0].clone());
+        assert!(legend_extent(&two, (800.0, 400.0), 1.0).1 > short.1);
+    }
 
     #[test]
     fn tick_labels_are_short_and_exact() {
