@@ -306,6 +306,9 @@ fn tick(v: f64) -> String {
     }
 }
 
+/// Points above which a line is drawn segment by segment (see `chart`).
+const DENSE_LINE: usize = 64;
+
 fn chart<DB, X, Y>(
     p: &Panel,
     area: &DrawingArea<DB, Shift>,
@@ -358,6 +361,15 @@ where
         let pts: Vec<(f64, f64)> = visible(se, p).collect();
         let style = color.stroke_width(lw);
         let anno = match se.mark {
+            // a dense line segment by segment: the backend joins a thick polyline's segments
+            // with unbounded miters, which a noisy series turns into spikes far outside the
+            // data (and the plot area); separate segments have no joins
+            Mark::Line if pts.len() > DENSE_LINE => c
+                .draw_series(
+                    pts.windows(2)
+                        .map(|w| PathElement::new(vec![w[0], w[1]], style)),
+                )
+                .map_err(|e| de(&e))?,
             Mark::Line => c
                 .draw_series(LineSeries::new(pts, style))
                 .map_err(|e| de(&e))?,
@@ -413,8 +425,8 @@ where
 
 #[cfg(test)]
 mod tests {
-    use super::{legend_corner, legend_extent, log_ticks, tick};
-    use crate::plot::{Axis, Mark, Panel, Series};
+    use super::{legend_corner, legend_extent, log_ticks, render, scale, tick};
+    use crate::plot::{Axis, Figure, Mark, Panel, Series, PALETTE};
     use plotters::prelude::SeriesLabelPosition;
 
     fn panel_with(label: &str, points: Vec<(f64, f64)>) -> Panel {
@@ -429,6 +441,42 @@ mod tests {
                 color: 0,
             }],
         }
+    }
+
+    #[test]
+    fn a_dense_noisy_line_stays_within_its_plot_area() {
+        // a sawtooth between 0 and 1: a thick polyline's mitred joins would spike far beyond
+        let zigzag = (0..2000).map(|i| (i as f64, (i % 2) as f64)).collect();
+        let mut panel = panel_with("a", zigzag);
+        panel.series[0].mark = Mark::Line;
+        panel.series[0].label = None;
+        panel.series[0].color = 1;
+        let fig = Figure {
+            panels: vec![panel],
+            columns: 1,
+            panel_size: (800, 560),
+            caption: None,
+        };
+        let (w, h) = fig.size();
+        let mut pixels = vec![0u8; (w * h * 3) as usize];
+        {
+            let backend = plotters::backend::BitMapBackend::with_buffer(&mut pixels, (w, h));
+            render(&fig, backend, std::path::Path::new("zigzag.png")).expect("drawn");
+        }
+        // the rows of the x-axis labels, below the plot area (its margin and label area)
+        let below = h - ((14.0 + 70.0 - 10.0) * scale(fig.panel_size)) as u32;
+        let (r, g, b) = PALETTE[1];
+        let stray = pixels
+            .chunks_exact(3)
+            .enumerate()
+            .filter(|(k, px)| *k as u32 / w >= below && px[..] == [r, g, b])
+            .count();
+        assert_eq!(stray, 0, "pixels of the line below the plot area");
+        let drawn = pixels
+            .chunks_exact(3)
+            .filter(|px| px[..] == [r, g, b])
+            .count();
+        assert!(drawn > 1000, "the line is drawn ({drawn} pixels)");
     }
 
     #[test]
