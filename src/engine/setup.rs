@@ -89,9 +89,7 @@ pub fn longest_chord(radius: f64, height: f64, margin: f64) -> f64 {
 
 /// A straight filament of length `len` with both ends inside the cylinder (radius `radius`,
 /// height `height`), keeping a margin of one filament radius: isotropic direction and uniform
-/// centre, by rejection; if nothing fits in 1000 tries, one through the centre: tilted from
-/// the horizontal just enough to fit when it is no longer than the longest chord, else
-/// horizontal (sticking out; scene validation warns).
+/// centre, by rejection; if nothing fits in 1000 tries, [`place_in_the_feasible_band`].
 fn place_one(
     r: &mut rand_chacha::ChaCha8Rng,
     radius: f64,
@@ -120,20 +118,55 @@ fn place_one(
             return (a, dir);
         }
     }
-    let phi = std::f64::consts::TAU * rng::uniform(r);
-    // horizontal when it fits that way or not at all (then it sticks out: scene validation
-    // warns), else tilted just enough
-    let across = if len <= longest_chord(radius, height, margin) {
-        (2.0 * (radius - margin) / len).min(1.0)
+    place_in_the_feasible_band(r, radius - margin, height - 2.0 * margin, len, margin)
+}
+
+/// A filament of length `len` that isotropic rejection could not place in the cylinder whose
+/// walls are `margin` away (free radius `free_radius`, free height `free_height`, µm): its
+/// polar cosine uniform over those that fit (|cos θ|·len ≤ free height, sin θ·len ≤ free
+/// diameter), its azimuth uniform, its centre uniform in height over where it fits and uniform
+/// in the disc it can move in without leaving the free radius. Filaments longer than the
+/// longest chord lie horizontal with their centres anywhere in the free cylinder (they stick
+/// out; scene validation warns). Successive filaments are thus spread over the cylinder, not
+/// stacked through one point, which would pile all their contacts there.
+fn place_in_the_feasible_band(
+    r: &mut rand_chacha::ChaCha8Rng,
+    free_radius: f64,
+    free_height: f64,
+    len: f64,
+    margin: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let fits = len <= (2.0 * free_radius).hypot(free_height);
+    let cos_polar = if fits {
+        let low = (1.0 - (2.0 * free_radius / len).powi(2)).max(0.0).sqrt();
+        let high = (free_height / len).min(1.0);
+        let magnitude = low + (high - low).max(0.0) * rng::uniform(r);
+        if rng::uniform(r) < 0.5 {
+            -magnitude
+        } else {
+            magnitude
+        }
     } else {
-        1.0
+        0.0
     };
-    let up = (1.0 - across * across).sqrt();
-    let dir = Vector3::new(across * libm::cos(phi), across * libm::sin(phi), up);
-    (
-        Vector3::new(0.0, 0.0, height / 2.0) - dir * (len / 2.0),
-        dir,
-    )
+    let sin_polar = (1.0 - cos_polar * cos_polar).sqrt();
+    let phi = std::f64::consts::TAU * rng::uniform(r);
+    let dir = Vector3::new(
+        sin_polar * libm::cos(phi),
+        sin_polar * libm::sin(phi),
+        cos_polar,
+    );
+    // the centre: anywhere the whole filament fits (if it fits at all)
+    let (half_up, half_across) = if fits {
+        (cos_polar.abs() * len / 2.0, sin_polar * len / 2.0)
+    } else {
+        (0.0, 0.0)
+    };
+    let z = margin + half_up + (free_height - 2.0 * half_up).max(0.0) * rng::uniform(r);
+    let disc = (free_radius - half_across).max(0.0) * rng::uniform(r).sqrt();
+    let th = std::f64::consts::TAU * rng::uniform(r);
+    let centre = Vector3::new(disc * libm::cos(th), disc * libm::sin(th), z);
+    (centre - dir * (len / 2.0), dir)
 }
 
 #[cfg(test)]
@@ -162,6 +195,98 @@ mod tests {
                 assert!((dir.norm() - 1.0).abs() < 1e-12);
             }
         }
+    }
+
+    /// Mean and standard deviation.
+    fn spread(v: &[f64]) -> (f64, f64) {
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64;
+        (mean, var.sqrt())
+    }
+
+    #[test]
+    fn filaments_rejection_cannot_place_are_spread_over_the_cylinder() {
+        // 1 µm filaments in the 1 µm bench cylinder: they fit (the chord is 1.4 µm), but
+        // rarely at an isotropic direction; the fallback must not stack them through one point
+        let (radius, height, margin) = (0.5, 1.0, 0.005);
+        let mut r = rng::stream(3, Purpose::Placement, 0);
+        let (mut axis_distance, mut heights) = (Vec::new(), Vec::new());
+        for _ in 0..200 {
+            let (a, dir) = place_in_the_feasible_band(
+                &mut r,
+                radius - margin,
+                height - 2.0 * margin,
+                1.0,
+                margin,
+            );
+            for p in [a, a + dir] {
+                let rho = (p.x * p.x + p.y * p.y).sqrt();
+                assert!(rho <= radius - margin + 1e-12, "end {p:?} outside the wall");
+                assert!(
+                    p.z >= margin - 1e-12 && p.z <= height - margin + 1e-12,
+                    "end {p:?}"
+                );
+            }
+            let c = a + dir * 0.5;
+            axis_distance.push((c.x * c.x + c.y * c.y).sqrt());
+            heights.push(c.z);
+        }
+        // stacked through the centre, both would be 0
+        assert!(
+            spread(&axis_distance).0 > 0.05,
+            "centres off the axis: {:?}",
+            spread(&axis_distance)
+        );
+        assert!(
+            spread(&heights).1 > 0.05,
+            "centres spread in height: {:?}",
+            spread(&heights)
+        );
+    }
+
+    #[test]
+    fn filaments_longer_than_the_chord_lie_flat_at_spread_heights() {
+        let (radius, height, margin) = (0.5, 1.0, 0.005);
+        let mut r = rng::stream(4, Purpose::Placement, 0);
+        let mut heights = Vec::new();
+        for _ in 0..100 {
+            let (a, dir) = place_in_the_feasible_band(
+                &mut r,
+                radius - margin,
+                height - 2.0 * margin,
+                2.0,
+                margin,
+            );
+            assert!(dir.z == 0.0 && (dir.norm() - 1.0).abs() < 1e-12);
+            heights.push(a.z);
+        }
+        let (mean, sd) = spread(&heights);
+        assert!(
+            (mean - 0.5).abs() < 0.1 && sd > 0.2,
+            "heights {mean} ± {sd}"
+        );
+    }
+
+    #[test]
+    fn a_scene_of_filaments_that_cannot_fit_does_not_stack_them_through_one_point() {
+        let toml = std::fs::read_to_string("scenes/bench_N1000.toml").unwrap();
+        let set = ["filament.initial_count=50", "filament.max_length=2.0"].map(String::from);
+        let (scene, _) = Scene::from_toml_with_overrides(&toml, "bench.toml", &set).unwrap();
+        let world = initial_world(&scene);
+        let heights: Vec<f64> = world
+            .filaments
+            .iter()
+            .map(|f| {
+                let ends = (f.first as usize, (f.first + f.vertex_count - 1) as usize);
+                (world.positions[ends.0].z + world.positions[ends.1].z) / 2.0
+            })
+            .collect();
+        assert_eq!(heights.len(), 50);
+        assert!(
+            spread(&heights).1 > 0.2,
+            "centre heights {:?}",
+            spread(&heights)
+        );
     }
 
     #[test]

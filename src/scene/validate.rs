@@ -483,8 +483,9 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
                 message: format!(
                     "the filament.initial_count = {} initial filaments of {} µm are longer than \
                      the piston's longest chord, {chord:.4} µm (piston.radius = {}, \
-                     piston.initial_height = {}): they start through its axis, sticking out, \
-                     and the walls push them in at the first steps (far out, the first step \
+                     piston.initial_height = {}): they start horizontal, spread over its \
+                     height and cross-section, sticking out, and the walls push them in at \
+                     the first steps (far out, the first step \
                      is numerically unstable); enlarge the piston or set \
                      filament.initial_count = 0",
                     f.initial_count, f.max_length, p.radius, p.initial_height
