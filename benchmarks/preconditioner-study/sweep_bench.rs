@@ -119,6 +119,65 @@ fn fwd_f(m: &M, r: &[f64], own: &mut [f64]) {
         inv_apply(&m.inv[m.off[g]..], &mut own[a..b]);
     }
 }
+/// The rows of a group share their column list below the group: one gather per column for
+/// all of them, each row's sum in its own order (bit-identical to row after row).
+fn fwd_grouped(m: &M, r: &[f64], own: &mut [f64]) {
+    let w = m.omega;
+    for g in 0..m.groups.len() - 1 {
+        let (a, b) = (m.groups[g] as usize, m.groups[g + 1] as usize);
+        let (ra, rs) = (m.start[a] as usize, m.split[a] as usize);
+        let cols = &m.column[ra..rs];
+        let len = cols.len();
+        match b - a {
+            2 => {
+                let r1 = m.start[a + 1] as usize;
+                let (v0, v1) = (&m.value[ra..rs], &m.value[r1..r1 + len]);
+                let (mut s0, mut s1) = (r[a], r[a + 1]);
+                for k in 0..len {
+                    let x = own[cols[k] as usize];
+                    s0 -= w * v0[k] * x;
+                    s1 -= w * v1[k] * x;
+                }
+                own[a] = s0;
+                own[a + 1] = s1;
+            }
+            _ => {
+                for c in a..b {
+                    let (rc, ec) = (m.start[c] as usize, m.split[c] as usize);
+                    let mut s = r[c];
+                    for (&d, &v) in m.column[rc..ec].iter().zip(&m.value[rc..ec]) { s -= w * v * own[d as usize]; }
+                    own[c] = s;
+                }
+            }
+        }
+        inv_apply(&m.inv[m.off[g]..], &mut own[a..b]);
+    }
+}
+fn bwd_grouped(m: &M, p: &[f64], t: &mut [f64], later: &mut [f64]) {
+    for g in (0..m.groups.len() - 1).rev() {
+        let (a, b) = (m.groups[g] as usize, m.groups[g + 1] as usize);
+        for c in a..b { t[c] = p[c] - later[c]; }
+        inv_apply(&m.inv[m.off[g]..], &mut t[a..b]);
+        let (ra, rs) = (m.start[a] as usize, m.split[a] as usize);
+        let cols = &m.column[ra..rs];
+        let len = cols.len();
+        if b - a == 2 {
+            let r1 = m.start[a + 1] as usize;
+            let (v0, v1) = (&m.value[ra..rs], &m.value[r1..r1 + len]);
+            let (w0, w1) = (m.omega * t[a], m.omega * t[a + 1]);
+            for k in (0..len).rev() {
+                let d = cols[k] as usize;
+                later[d] = (later[d] + v0[k] * w0) + v1[k] * w1;
+            }
+        } else {
+            for c in a..b {
+                let (rc, ec) = (m.start[c] as usize, m.split[c] as usize);
+                let wt = m.omega * t[c];
+                for (&d, &v) in m.column[rc..ec].iter().zip(&m.value[rc..ec]).rev() { later[d as usize] += v * wt; }
+            }
+        }
+    }
+}
 fn backward(m: &M, p: &[f64], t: &mut [f64], later: &mut [f64]) {
     for g in (0..m.groups.len() - 1).rev() {
         let (a, b) = (m.groups[g] as usize, m.groups[g + 1] as usize);
@@ -173,6 +232,8 @@ fn main() {
         ("fwd two rows at once", Box::new(|o, _| fwd_f(&m, &r, o))),
         ("fwd sums only (no inverse)", Box::new(|o, _| fwd_sums_only(&m, &r, o))),
         ("fwd 4 sums prescaled unchecked", Box::new(|o, _| fwd_e(&m, &r, o))),
+        ("fwd grouped (pairs)", Box::new(|o, _| fwd_grouped(&m, &r, o))),
+        ("bwd grouped (pairs)", Box::new(|o, l| { l.iter_mut().for_each(|x| *x = 0.0); bwd_grouped(&m, &r, o, l) })),
         ("bwd current", Box::new(|o, l| { l.iter_mut().for_each(|x| *x = 0.0); backward(&m, &r, o, l) })),
     ];
     for round in 0..3 {
