@@ -13,7 +13,9 @@
 //! so it is small and sparse (tens of entries per row); it is built from W_f = L_f⁻¹·G_f per
 //! filament (S_f = W_fᵀ·W_f) and solved by conjugate gradient preconditioned by symmetric
 //! block Gauss–Seidel, one block per pair of filaments (the contacts of a pair are nearly
-//! parallel columns; each block is applied exactly).
+//! parallel columns; each block is applied exactly). The rows of a group share their columns
+//! below it (each reaches the earlier columns on either of the pair's filaments), so the sweeps
+//! serve a group's rows together, one load of each column for all of them.
 //! The residual of the full system after any iterate μ is b − A·Δx = −G·K·r_S (r_S the
 //! residual of S), so the iteration stops on the full system's own criteria.
 //!
@@ -758,6 +760,14 @@ impl GroupSource<'_> {
                     }
                 }
             }
+            // the sweeps serve a group's rows together (`Lower::forward`): they must reach the
+            // same columns below it, as the assembly makes them (a violation is a bug here)
+            let below =
+                |c: usize| &rows.column[rows.start[c] as usize..split[c - first_column] as usize];
+            assert!(
+                (a + 1..b).all(|c| below(c) == below(a)),
+                "the rows of a group of S reach different columns below it"
+            );
             let block = &mut blocks[off..off + m * m];
             block.copy_from_slice(l);
             for i in 0..m {
@@ -981,22 +991,36 @@ impl Lower<'_> {
     ) {
         for g in groups {
             let (a, b) = (self.groups[g] as usize, self.groups[g + 1] as usize);
-            for c in a..b {
-                let (ra, rs) = (self.start[c] as usize, self.split[c] as usize);
-                let (cols, vals) = (&self.column[ra..rs], &self.value[ra..rs]);
-                // ascending: the entries before `base` first
-                let inside = match before.is_empty() {
-                    true => 0,
-                    false => cols.partition_point(|&d| (d as usize) < base),
-                };
-                let mut s = r[c - base];
-                for (&d, &v) in cols[..inside].iter().zip(&vals[..inside]) {
-                    s -= self.relaxation * v * before[d as usize];
+            let (ra, rs) = (self.start[a] as usize, self.split[a] as usize);
+            let cols = &self.column[ra..rs];
+            // ascending: the entries before `base` first
+            let inside = match before.is_empty() {
+                true => 0,
+                false => cols.partition_point(|&d| (d as usize) < base),
+            };
+            // a group's rows share their columns below it (module doc)
+            match b - a {
+                2 => self.forward_rows::<2>(a, cols, inside, r, before, own, base),
+                3 => self.forward_rows::<3>(a, cols, inside, r, before, own, base),
+                4 => self.forward_rows::<4>(a, cols, inside, r, before, own, base),
+                _ => {
+                    for c in a..b {
+                        let (ra, rs) = (self.start[c] as usize, self.split[c] as usize);
+                        let (cols, vals) = (&self.column[ra..rs], &self.value[ra..rs]);
+                        let inside = match c == a || before.is_empty() {
+                            true => inside,
+                            false => cols.partition_point(|&d| (d as usize) < base),
+                        };
+                        let mut s = r[c - base];
+                        for (&d, &v) in cols[..inside].iter().zip(&vals[..inside]) {
+                            s -= self.relaxation * v * before[d as usize];
+                        }
+                        for (&d, &v) in cols[inside..].iter().zip(&vals[inside..]) {
+                            s -= self.relaxation * v * own[d as usize - base];
+                        }
+                        own[c - base] = s;
+                    }
                 }
-                for (&d, &v) in cols[inside..].iter().zip(&vals[inside..]) {
-                    s -= self.relaxation * v * own[d as usize - base];
-                }
-                own[c - base] = s;
             }
             apply_inverse(
                 &self.inverses[self.offsets[g]..],
@@ -1004,6 +1028,46 @@ impl Lower<'_> {
                 spill,
             );
         }
+    }
+
+    /// The forward sweep's sums of the `M` rows of the group that starts at row `a`, whose
+    /// entries below the group are in the columns `cols` (the same for all of them: each
+    /// reaches the columns of earlier groups on either of the group's two filaments), the
+    /// first `inside` of them in `before`. One load of each column's z serves every row; each
+    /// row's sum runs in its own order, so the result is that of one row after the other.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn forward_rows<const M: usize>(
+        &self,
+        a: usize,
+        cols: &[u32],
+        inside: usize,
+        r: &[f64],
+        before: &[f64],
+        own: &mut [f64],
+        base: usize,
+    ) {
+        let omega = self.relaxation;
+        let len = cols.len();
+        let vals: [&[f64]; M] = std::array::from_fn(|j| {
+            let start = self.start[a + j] as usize;
+            debug_assert_eq!(self.split[a + j] as usize - start, len);
+            &self.value[start..start + len]
+        });
+        let mut s: [f64; M] = std::array::from_fn(|j| r[a + j - base]);
+        for (k, &d) in cols[..inside].iter().enumerate() {
+            let z = before[d as usize];
+            for j in 0..M {
+                s[j] -= omega * vals[j][k] * z;
+            }
+        }
+        for (k, &d) in cols.iter().enumerate().skip(inside) {
+            let z = own[d as usize - base];
+            for j in 0..M {
+                s[j] -= omega * vals[j][k] * z;
+            }
+        }
+        own[a - base..a - base + M].copy_from_slice(&s);
     }
 
     /// Backward sweep (D + ω·Lᵀ)·t = p over the groups in `groups`, last first (p, t and w
@@ -1041,12 +1105,48 @@ impl Lower<'_> {
             // each row's entries last first: the nearest earlier groups, which the sweep
             // needs next, are served first, and the sweep reads memory in one direction
             // (every entry reaches a different column, so the sums are unchanged)
-            for c in a..b {
-                let (ra, rs) = (self.start[c] as usize, self.split[c] as usize);
-                let wt = self.relaxation * t[c - base];
-                for (&d, &v) in self.column[ra..rs].iter().zip(&self.value[ra..rs]).rev() {
-                    later[d as usize - later_base] += v * wt;
+            match b - a {
+                2 => self.scatter_rows::<2>(a, t, base, later, later_base),
+                3 => self.scatter_rows::<3>(a, t, base, later, later_base),
+                4 => self.scatter_rows::<4>(a, t, base, later, later_base),
+                _ => {
+                    for c in a..b {
+                        let (ra, rs) = (self.start[c] as usize, self.split[c] as usize);
+                        let wt = self.relaxation * t[c - base];
+                        for (&d, &v) in self.column[ra..rs].iter().zip(&self.value[ra..rs]).rev() {
+                            later[d as usize - later_base] += v * wt;
+                        }
+                    }
                 }
+            }
+        }
+    }
+
+    /// The backward sweep's hand-over from the `M` rows of the group that starts at row `a`
+    /// (their t final) to the sums of the earlier groups: one read and write of each sum for
+    /// all rows, which add to it row after row, as one row after the other would.
+    #[inline(always)]
+    fn scatter_rows<const M: usize>(
+        &self,
+        a: usize,
+        t: &[f64],
+        base: usize,
+        later: &mut [f64],
+        later_base: usize,
+    ) {
+        let (ra, rs) = (self.start[a] as usize, self.split[a] as usize);
+        let cols = &self.column[ra..rs];
+        let len = cols.len();
+        let vals: [&[f64]; M] = std::array::from_fn(|j| {
+            let start = self.start[a + j] as usize;
+            debug_assert_eq!(self.split[a + j] as usize - start, len);
+            &self.value[start..start + len]
+        });
+        let wt: [f64; M] = std::array::from_fn(|j| self.relaxation * t[a + j - base]);
+        for (k, &d) in cols.iter().enumerate().rev() {
+            let sum = &mut later[d as usize - later_base];
+            for j in 0..M {
+                *sum += vals[j][k] * wt[j];
             }
         }
     }
@@ -1139,20 +1239,29 @@ mod tests {
         classes: [(usize, usize); 4],
     ) -> ContactSpace {
         let mut space = ContactSpace::default();
-        space.rows.start.push(0);
-        for c in 0..n {
-            for d in 0..=c {
-                if s[c * n + d] != 0.0 || d == c {
-                    space.rows.column.push(d as u32);
-                    space.rows.value.push(s[c * n + d]);
-                }
-            }
-            space.rows.start.push(space.rows.column.len() as u32);
-        }
         space.group_start.push(0);
         for &m in sizes {
             let last = *space.group_start.last().unwrap();
             space.group_start.push(last + m as u32);
+        }
+        // as the engine's assembly does, every row of a group holds the columns below the
+        // group that any of its rows reaches (the others as explicit zeros)
+        space.rows.start.push(0);
+        for g in space.group_start.windows(2) {
+            let (a, b) = (g[0] as usize, g[1] as usize);
+            for c in a..b {
+                for d in 0..=c {
+                    let reached = match d < a {
+                        true => (a..b).any(|e| s[e * n + d] != 0.0),
+                        false => s[c * n + d] != 0.0 || d == c,
+                    };
+                    if reached {
+                        space.rows.column.push(d as u32);
+                        space.rows.value.push(s[c * n + d]);
+                    }
+                }
+                space.rows.start.push(space.rows.column.len() as u32);
+            }
         }
         space.class_columns = classes.map(|c| c.0);
         space.class_groups = classes.map(|c| c.1);
