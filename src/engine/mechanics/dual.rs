@@ -421,7 +421,20 @@ impl ContactSpace {
                     let ws = &p.w[s * dim..(s + 1) * dim];
                     let fs = p.first_row[s];
                     p.wv.push(dot_from(ws, &p.v, fs));
-                    for t in 0..=s {
+                    // four entries of the row at a time (independent sums, one load of W_s)
+                    let mut t = 0;
+                    while t + 4 <= s + 1 {
+                        let from: [usize; 4] = std::array::from_fn(|k| fs.max(p.first_row[t + k]));
+                        let cols: [&[f64]; 4] =
+                            std::array::from_fn(|k| &p.w[(t + k) * dim..(t + k + 1) * dim]);
+                        let g = dot4_from(ws, cols, from);
+                        for (k, g) in g.into_iter().enumerate() {
+                            p.gram[s * m + t + k] = g;
+                            p.gram[(t + k) * m + s] = g;
+                        }
+                        t += 4;
+                    }
+                    for t in t..=s {
                         let from = fs.max(p.first_row[t]);
                         let g = dot_from(ws, &p.w[t * dim..(t + 1) * dim], from);
                         p.gram[s * m + t] = g;
@@ -1224,6 +1237,29 @@ fn dot_from(a: &[f64], b: &[f64], from: usize) -> f64 {
     a[from..].iter().zip(&b[from..]).map(|(x, y)| x * y).sum()
 }
 
+/// The four sums `dot_from(a, b[k], from[k])`, bit for bit (each in its own order), side by
+/// side: each sum's own first terms, then the rows all four share, with one load of `a` each.
+#[inline]
+fn dot4_from(a: &[f64], b: [&[f64]; 4], from: [usize; 4]) -> [f64; 4] {
+    let n = a.len();
+    let common = from.into_iter().max().unwrap_or(0).min(n);
+    let mut sum = [-0.0f64; 4];
+    for k in 0..4 {
+        for i in from[k].min(common)..common {
+            sum[k] += a[i] * b[k][i];
+        }
+    }
+    let (b0, b1, b2, b3) = (&b[0][..n], &b[1][..n], &b[2][..n], &b[3][..n]);
+    for i in common..n {
+        let x = a[i];
+        sum[0] += x * b0[i];
+        sum[1] += x * b1[i];
+        sum[2] += x * b2[i];
+        sum[3] += x * b3[i];
+    }
+    sum
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1503,6 +1539,25 @@ mod tests {
             apply_any_inverse(inv, &mut general, &mut scratch);
             let bits = |v: &[f64]| v.iter().map(|e| e.to_bits()).collect::<Vec<_>>();
             prop_assert_eq!(bits(&unrolled), bits(&general));
+        }
+
+        #[test]
+        fn four_sums_side_by_side_are_the_single_sums_bit_for_bit(
+            n in 1usize..40,
+            values in proptest::collection::vec(-1e3f64..1e3, 200),
+            starts in proptest::collection::vec(0usize..45, 5),
+        ) {
+            // W columns as the products hold them: zero above their first nonzero row
+            let column = |k: usize| -> Vec<f64> {
+                (0..n).map(|i| if i < starts[k] { 0.0 } else { values[k * 40 + i] }).collect()
+            };
+            let a = column(4);
+            let b: [Vec<f64>; 4] = std::array::from_fn(column);
+            let from: [usize; 4] = std::array::from_fn(|k| starts[4].max(starts[k]).min(n));
+            let four = dot4_from(&a, std::array::from_fn(|k| b[k].as_slice()), from);
+            for k in 0..4 {
+                prop_assert_eq!(four[k].to_bits(), dot_from(&a, &b[k], from[k]).to_bits());
+            }
         }
 
         #[test]
