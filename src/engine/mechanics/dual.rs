@@ -984,8 +984,17 @@ impl Lower<'_> {
                 continue;
             }
             let range = a - base..b - base;
-            y[range.clone()].copy_from_slice(&x[range.clone()]);
-            apply_inverse(block, &mut y[range], spill);
+            // the common sizes straight from x (a copy of a few entries through `memcpy`
+            // costs more than the product)
+            match b - a {
+                2 => small_product::<2>(block, &x[range.clone()], &mut y[range]),
+                3 => small_product::<3>(block, &x[range.clone()], &mut y[range]),
+                4 => small_product::<4>(block, &x[range.clone()], &mut y[range]),
+                _ => {
+                    y[range.clone()].copy_from_slice(&x[range.clone()]);
+                    apply_inverse(block, &mut y[range], spill);
+                }
+            }
         }
     }
 
@@ -1204,11 +1213,17 @@ fn apply_any_inverse(inv: &[f64], x: &mut [f64], scratch: &mut Vec<f64>) {
 #[inline(always)]
 fn apply_small_inverse<const M: usize>(inv: &[f64], x: &mut [f64]) {
     let v: [f64; M] = x[..M].try_into().expect("a block of M columns");
-    let mut y = [0.0; M];
-    for (yi, row) in y.iter_mut().zip(inv[..M * M].chunks_exact(M)) {
+    small_product::<M>(inv, &v, x);
+}
+
+/// y = M·x for a dense row-major `M`×`M` matrix at the start of `m` (the sums of
+/// [`apply_any_inverse`], in its order).
+#[inline(always)]
+fn small_product<const M: usize>(m: &[f64], x: &[f64], y: &mut [f64]) {
+    let v: [f64; M] = x[..M].try_into().expect("a block of M columns");
+    for (yi, row) in y[..M].iter_mut().zip(m[..M * M].chunks_exact(M)) {
         *yi = row.iter().zip(&v).map(|(a, b)| a * b).sum::<f64>();
     }
-    x.copy_from_slice(&y);
 }
 
 /// x ← (L·Lᵀ)⁻¹·x for a dense row-major Cholesky factor L of size x.len() (at the start of `l`).
