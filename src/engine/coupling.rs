@@ -193,8 +193,21 @@ pub struct ContactSearch {
     segment_local: Vec<u32>,
     /// Per filament: (mother index, mother segment of the junction) for daughters.
     junction: Vec<Option<(u32, u32)>>,
+    /// The segments in the grid's cell order, with what a pair test reads of them.
+    sorted: Vec<SortedSegment>,
     /// Per cell layer of the parallel search, what it found (kept to reuse the storage).
     found: Vec<(Vec<Coupling>, Vec<Candidate>)>,
+}
+
+/// A segment as the pair search reads it: its ends, its first vertex, its filament and its
+/// place on it, and its index in the search's segment order.
+#[derive(Debug, Clone, Copy, Default)]
+struct SortedSegment {
+    ends: [Vector3<f64>; 2],
+    vertex: u32,
+    filament: u32,
+    local: u32,
+    id: u32,
 }
 
 /// Branch settings of a step.
@@ -267,12 +280,20 @@ impl ContactSearch {
         let cell = longest + reach;
         self.grid.build(&self.midpoints, cell);
         let pos = &world.positions;
-        let (sv, sf, sl, junction) = (
-            &self.segment_vertex,
-            &self.segment_filament,
-            &self.segment_local,
-            &self.junction,
-        );
+        // the pairs come cell by cell: their segments' data in that order is read from
+        // nearby memory, not from all over the positions
+        self.sorted.clear();
+        self.sorted.extend(self.grid.sorted().iter().map(|&i| {
+            let v = self.segment_vertex[i as usize];
+            SortedSegment {
+                ends: [pos[v as usize], pos[v as usize + 1]],
+                vertex: v,
+                filament: self.segment_filament[i as usize],
+                local: self.segment_local[i as usize],
+                id: i,
+            }
+        }));
+        let (sorted, junction) = (&self.sorted, &self.junction);
         let excluded = |fa: u32, la: u32, fb: u32, lb: u32| -> bool {
             if la == 0 {
                 if let Some((m, j)) = junction[fa as usize] {
@@ -283,57 +304,64 @@ impl ContactSearch {
             }
             false
         };
-        let visit = |i: u32, j: u32, out: &mut Vec<Coupling>, candidates: &mut Vec<Candidate>| {
-            let (i, j) = (i as usize, j as usize);
-            if sf[i] == sf[j] {
-                return;
-            }
-            if excluded(sf[i], sl[i], sf[j], sl[j]) || excluded(sf[j], sl[j], sf[i], sl[i]) {
-                return;
-            }
-            let (a0, b0) = (sv[i] as usize, sv[j] as usize);
-            let (p0, p1, q0, q1) = (&pos[a0], &pos[a0 + 1], &pos[b0], &pos[b0 + 1]);
-            let (s, t, d2) = steric::closest_points(p0, p1, q0, q1);
-            if d2 >= reach * reach {
-                return;
-            }
-            let d = d2.sqrt();
-            if d >= c.contact {
-                candidates.push(Candidate {
-                    vertex: [a0 as u32, b0 as u32],
-                    filament: [sf[i], sf[j]],
-                    distance: d,
-                });
-                return;
-            }
-            let n = if d > 0.0 {
-                ((p0 + (p1 - p0) * s) - (q0 + (q1 - q0) * t)) / d
-            } else {
-                Vector3::z()
-            };
-            let w = [1.0 - s, s, -(1.0 - t), -t];
-            let verts = [a0 as u32, a0 as u32 + 1, b0 as u32, b0 as u32 + 1];
-            let grad = [0, 1, 2, 3].map(|a| {
-                if pinned[verts[a] as usize] {
-                    Vector3::zeros()
-                } else {
-                    n * w[a]
+        // sorted positions k, l; the pair is (i, j) = the lower segment index first
+        let visit =
+            |k: usize, l: usize, out: &mut Vec<Coupling>, candidates: &mut Vec<Candidate>| {
+                let (si, sj) = match sorted[k].id < sorted[l].id {
+                    true => (&sorted[k], &sorted[l]),
+                    false => (&sorted[l], &sorted[k]),
+                };
+                if si.filament == sj.filament {
+                    return;
                 }
-            });
-            out.push(Coupling {
-                kind: CouplingKind::RankOne,
-                k: c.stiffness,
-                len: 4,
-                vertex: verts,
-                filament: [sf[i], sf[i], sf[j], sf[j]],
-                grad,
-                residual: Vector3::new(d - c.contact, 0.0, 0.0),
-                unilateral: true,
-                active: true,
-                contact: c.contact,
-                relinearized: 0,
-            });
-        };
+                if excluded(si.filament, si.local, sj.filament, sj.local)
+                    || excluded(sj.filament, sj.local, si.filament, si.local)
+                {
+                    return;
+                }
+                let (a0, b0) = (si.vertex as usize, sj.vertex as usize);
+                let ([p0, p1], [q0, q1]) = (&si.ends, &sj.ends);
+                let (s, t, d2) = steric::closest_points(p0, p1, q0, q1);
+                if d2 >= reach * reach {
+                    return;
+                }
+                let d = d2.sqrt();
+                if d >= c.contact {
+                    candidates.push(Candidate {
+                        vertex: [a0 as u32, b0 as u32],
+                        filament: [si.filament, sj.filament],
+                        distance: d,
+                    });
+                    return;
+                }
+                let n = if d > 0.0 {
+                    ((p0 + (p1 - p0) * s) - (q0 + (q1 - q0) * t)) / d
+                } else {
+                    Vector3::z()
+                };
+                let w = [1.0 - s, s, -(1.0 - t), -t];
+                let verts = [a0 as u32, a0 as u32 + 1, b0 as u32, b0 as u32 + 1];
+                let grad = [0, 1, 2, 3].map(|a| {
+                    if pinned[verts[a] as usize] {
+                        Vector3::zeros()
+                    } else {
+                        n * w[a]
+                    }
+                });
+                out.push(Coupling {
+                    kind: CouplingKind::RankOne,
+                    k: c.stiffness,
+                    len: 4,
+                    vertex: verts,
+                    filament: [si.filament, si.filament, sj.filament, sj.filament],
+                    grad,
+                    residual: Vector3::new(d - c.contact, 0.0, 0.0),
+                    unilateral: true,
+                    active: true,
+                    contact: c.contact,
+                    relinearized: 0,
+                });
+            };
         let grid = &self.grid;
         match pool {
             Some(p) if grid.slabs() > 1 => {
@@ -349,7 +377,9 @@ impl ContactSearch {
                         .for_each(|(z, (o, k))| {
                             o.clear();
                             k.clear();
-                            grid.for_each_pair_from_slabs(z..z + 1, |i, j| visit(i, j, o, k));
+                            grid.for_each_sorted_pair_from_slabs(z..z + 1, |a, b| {
+                                visit(a, b, o, k)
+                            });
                         })
                 });
                 for (o, k) in &self.found[..slabs] {
@@ -357,7 +387,9 @@ impl ContactSearch {
                     candidates.extend_from_slice(k);
                 }
             }
-            _ => grid.for_each_pair(|i, j| visit(i, j, out, candidates)),
+            _ => grid.for_each_sorted_pair_from_slabs(0..grid.slabs(), |a, b| {
+                visit(a, b, out, candidates)
+            }),
         }
     }
 }

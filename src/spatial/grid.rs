@@ -108,12 +108,31 @@ impl SegmentGrid {
         slabs: std::ops::Range<usize>,
         mut visit: impl FnMut(u32, u32),
     ) {
+        let ids = &self.sorted;
+        self.for_each_sorted_pair_from_slabs(slabs, |k, l| {
+            visit(ids[k].min(ids[l]), ids[k].max(ids[l]))
+        });
+    }
+
+    /// The items in cell order: the item at each sorted position.
+    pub fn sorted(&self) -> &[u32] {
+        &self.sorted
+    }
+
+    /// [`SegmentGrid::for_each_pair_from_slabs`] by sorted positions (k, l) instead of items
+    /// (item `sorted()[k]`), in the same order: data laid out in cell order is then read from
+    /// nearby memory.
+    pub fn for_each_sorted_pair_from_slabs(
+        &self,
+        slabs: std::ops::Range<usize>,
+        mut visit: impl FnMut(usize, usize),
+    ) {
         let [nx, ny, nz] = self.dims;
         if nx == 0 {
             return;
         }
         let reach2 = self.reach * self.reach;
-        let (ids, pts) = (&self.sorted, &self.sorted_points);
+        let pts = &self.sorted_points;
         let range = |c: usize| self.starts[c] as usize..self.starts[c + 1] as usize;
         for z in slabs.start..slabs.end.min(nz) {
             for y in 0..ny {
@@ -127,7 +146,7 @@ impl SegmentGrid {
                     for k in a.clone() {
                         for l in k + 1..a.end {
                             if (pts[k] - pts[l]).norm_squared() <= reach2 {
-                                visit(ids[k].min(ids[l]), ids[k].max(ids[l]));
+                                visit(k, l);
                             }
                         }
                     }
@@ -146,7 +165,7 @@ impl SegmentGrid {
                             let p = pts[k];
                             for l in b.clone() {
                                 if (p - pts[l]).norm_squared() <= reach2 {
-                                    visit(ids[k].min(ids[l]), ids[k].max(ids[l]));
+                                    visit(k, l);
                                 }
                             }
                         }
