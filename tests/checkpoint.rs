@@ -5,7 +5,7 @@
 //! error; a read-only folder and a full disk are errors.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, ExitStatus, Output, Stdio};
 use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_actinet");
@@ -71,8 +71,8 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Starts `args`, sends SIGKILL after `after`; true when it was killed (false: it finished).
-fn kill_after<S: AsRef<std::ffi::OsStr>>(args: &[S], after: Duration) -> bool {
+/// Starts `args`, sends SIGKILL after `after`; None when it was killed, else how it ended.
+fn run_until<S: AsRef<std::ffi::OsStr>>(args: &[S], after: Duration) -> Option<ExitStatus> {
     let mut child = Command::new(BIN)
         .args(args)
         .stdout(Stdio::null())
@@ -82,14 +82,25 @@ fn kill_after<S: AsRef<std::ffi::OsStr>>(args: &[S], after: Duration) -> bool {
     let start = Instant::now();
     while start.elapsed() < after {
         if let Some(status) = child.try_wait().unwrap() {
-            assert!(status.success(), "run failed before the kill: {status:?}");
-            return false;
+            return Some(status);
         }
         std::thread::sleep(Duration::from_millis(2));
     }
     child.kill().unwrap(); // SIGKILL on Unix
     child.wait().unwrap();
-    true
+    None
+}
+
+/// Starts `args`, sends SIGKILL after `after`; true when it was killed (false: it finished,
+/// which it must do successfully).
+fn kill_after<S: AsRef<std::ffi::OsStr>>(args: &[S], after: Duration) -> bool {
+    match run_until(args, after) {
+        None => true,
+        Some(status) => {
+            assert!(status.success(), "run failed before the kill: {status:?}");
+            false
+        }
+    }
 }
 
 /// The files that must be identical, with `summary.json` less what depends on the machine
@@ -158,8 +169,11 @@ fn finish(
         return;
     }
     if let Some(after) = second_kill {
-        if !kill_after(&["resume", dir.to_str().unwrap(), "--quiet"], after) {
-            return; // the resume finished before its kill
+        match run_until(&["resume", dir.to_str().unwrap(), "--quiet"], after) {
+            Some(status) if status.success() => return, // it finished before its kill
+            // killed, or refused because the first kill came before the first checkpoint
+            // (a loaded machine): either way the resume below sees what a user would
+            _ => {}
         }
     }
     let mut args = vec!["resume", dir.to_str().unwrap(), "--quiet"];

@@ -116,6 +116,8 @@ pub struct Simulation {
     couplings: Vec<Coupling>,
     /// Per coupling of the step, where its solve starts (`solver.warm_start`).
     warm: Vec<[f64; 3]>,
+    /// Scratch of the warm start's lookup.
+    warm_index: Vec<u32>,
     candidates: Vec<Candidate>,
     bottom: BottomSegments,
     tip_contact: Vec<Vector3<f64>>,
@@ -208,6 +210,7 @@ impl Simulation {
             contacts: ContactSearch::default(),
             couplings: Vec::new(),
             warm: Vec::new(),
+            warm_index: Vec::new(),
             candidates: Vec::new(),
             bottom: BottomSegments::default(),
             tip_contact: Vec::new(),
@@ -347,6 +350,7 @@ impl Simulation {
                 &self.couplings,
                 &self.world.filaments,
                 &mut self.warm,
+                &mut self.warm_index,
                 pool,
             );
         }

@@ -42,15 +42,17 @@ fn key(cp: &Coupling, axis: u8, filaments: &[Filament]) -> ForceKey {
 const LOOKUP_CHUNK: usize = 2048;
 
 /// Per coupling of `couplings` (built on `filaments`), the force it had at the end of the last
-/// step, or 0 (a new coupling), into `out`; on `pool` when there are several chunks (each
+/// step, or 0 (a new coupling), into `out` (`index`: scratch of the lookup); on `pool` when there are several chunks (each
 /// entry is looked up on its own, so the result does not depend on the threads).
 pub fn recall(
     kept: &ContactForces,
     couplings: &[Coupling],
     filaments: &[Filament],
     out: &mut Vec<[f64; 3]>,
+    index: &mut Vec<u32>,
     pool: Option<&rayon::ThreadPool>,
 ) {
+    let kept = kept.lookup(index);
     let force_of = |cp: &Coupling| {
         let mut force = [0.0; 3];
         for axis in 0..components(cp) {
