@@ -64,6 +64,14 @@ fn entry(cp: &Coupling, axis: u8, a: usize) -> Vector3<f64> {
     }
 }
 
+/// Columns of a coupling: 1 for rank one, 3 (its Cartesian components) for isotropic.
+fn column_count(cp: &Coupling) -> u32 {
+    match cp.kind {
+        CouplingKind::RankOne => 1,
+        CouplingKind::Isotropic => 3,
+    }
+}
+
 /// The class of a column (module doc) from the tags of its two filaments (bit 0: the side of
 /// the median x, bit 1: of the median y): 0 or 1 within a side, 2 or 3 across the sides within
 /// one half in y, [`team::MIXED`] across both.
@@ -135,6 +143,8 @@ pub(super) struct ContactSpace {
     bucket_start: Vec<u32>,
     order: Vec<u32>,
     sorted_columns: Vec<Column>,
+    /// Per column as listed (coupling order), its position after the ordering.
+    sorted_position: Vec<u32>,
     group_scratch: [[Vec<f64>; 2]; 2],
     /// The columns are ordered in five classes (module doc): those coupling only filaments of
     /// side 0, only of side 1, the interface's two parts and its mixed rest. Columns and
@@ -194,11 +204,7 @@ impl ContactSpace {
                 .find(|&f| f != first)
                 .unwrap_or(first);
             let (f0, f1) = (first.min(other), first.max(other));
-            let axes = match cp.kind {
-                CouplingKind::RankOne => 1,
-                CouplingKind::Isotropic => 3,
-            };
-            for axis in 0..axes {
+            for axis in 0..column_count(cp) as u8 {
                 self.columns.push(Column {
                     coupling: ci as u32,
                     axis,
@@ -254,9 +260,17 @@ impl ContactSpace {
             }
         }
         const NONE: u32 = u32::MAX;
+        // the vertices and terms come from the active couplings in their own order (read in
+        // sequence, where the sorted columns would reach them at random), each column known
+        // by its sorted position
+        self.sorted_position.clear();
+        self.sorted_position.resize(self.columns.len(), 0);
+        for (c, &listed) in self.order.iter().enumerate() {
+            self.sorted_position[listed as usize] = c as u32;
+        }
+        let active = || couplings.iter().filter(|c| c.active);
         self.vertex_position.resize(vertices, NONE);
-        for col in &self.columns {
-            let cp = &couplings[col.coupling as usize];
+        for cp in active() {
             for &v in &cp.vertex[..cp.len as usize] {
                 self.vertex_position[v as usize] = 0;
             }
@@ -270,10 +284,10 @@ impl ContactSpace {
         for (i, &v) in self.touched.iter().enumerate() {
             self.vertex_position[v as usize] = i as u32;
         }
-        for col in &self.columns {
-            let cp = &couplings[col.coupling as usize];
+        for cp in active() {
+            let axes = column_count(cp);
             for &v in &cp.vertex[..cp.len as usize] {
-                self.term_start[self.vertex_position[v as usize] as usize + 1] += 1;
+                self.term_start[self.vertex_position[v as usize] as usize + 1] += axes;
             }
         }
         for i in 0..self.touched.len() {
@@ -287,12 +301,27 @@ impl ContactSpace {
         let fill = &mut self.fill;
         fill.clear();
         fill.extend_from_slice(&self.term_start[..self.touched.len()]);
-        for (c, col) in self.columns.iter().enumerate() {
-            let cp = &couplings[col.coupling as usize];
-            for a in 0..cp.len as usize {
-                let i = self.vertex_position[cp.vertex[a] as usize] as usize;
-                self.terms[fill[i] as usize] = (c as u32, entry(cp, col.axis, a) * col.k);
-                fill[i] += 1;
+        let mut listed = 0;
+        for cp in active() {
+            for axis in 0..column_count(cp) as u8 {
+                let c = self.sorted_position[listed];
+                listed += 1;
+                for a in 0..cp.len as usize {
+                    let i = self.vertex_position[cp.vertex[a] as usize] as usize;
+                    self.terms[fill[i] as usize] = (c, entry(cp, axis, a) * cp.k);
+                    fill[i] += 1;
+                }
+            }
+        }
+        // each vertex's terms by column, as the stopping test sums them
+        for w in self.term_start.windows(2) {
+            let terms = &mut self.terms[w[0] as usize..w[1] as usize];
+            for k in 1..terms.len() {
+                let mut j = k;
+                while j > 0 && terms[j - 1].0 > terms[j].0 {
+                    terms.swap(j - 1, j);
+                    j -= 1;
+                }
             }
         }
         for &v in &self.touched {
