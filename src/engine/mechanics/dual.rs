@@ -64,6 +64,22 @@ fn entry(cp: &Coupling, axis: u8, a: usize) -> Vector3<f64> {
     }
 }
 
+/// rhs ← rhs − G·K·ρ over `columns`: adds the couplings' start-of-step forces to the own
+/// forces, column by column.
+fn add_column_forces(columns: &[Column], couplings: &[Coupling], rhs: &mut [f64]) {
+    for col in columns {
+        let cp = &couplings[col.coupling as usize];
+        let coef = -col.k * col.rho;
+        for a in 0..cp.len as usize {
+            let i = 3 * cp.vertex[a] as usize;
+            let e = entry(cp, col.axis, a) * coef;
+            rhs[i] += e.x;
+            rhs[i + 1] += e.y;
+            rhs[i + 2] += e.z;
+        }
+    }
+}
+
 /// Columns of a coupling: 1 for rank one, 3 (its Cartesian components) for isotropic.
 fn column_count(cp: &Coupling) -> u32 {
     match cp.kind {
@@ -372,109 +388,147 @@ impl ContactSpace {
         std::mem::swap(&mut self.columns, &mut self.sorted_columns);
     }
 
-    /// rhs ← rhs − G·K·ρ: adds the couplings' start-of-step forces to the own forces.
-    pub(super) fn add_column_forces(&self, couplings: &[Coupling], rhs: &mut [f64]) {
-        for col in &self.columns {
-            let cp = &couplings[col.coupling as usize];
-            let coef = -col.k * col.rho;
-            for a in 0..cp.len as usize {
-                let i = 3 * cp.vertex[a] as usize;
-                let e = entry(cp, col.axis, a) * coef;
-                rhs[i] += e.x;
-                rhs[i + 1] += e.y;
-                rhs[i + 2] += e.z;
-            }
-        }
-    }
-
-    /// Per filament marked `dirty` (in parallel): v = L⁻¹·b, W = L⁻¹·G_f, S_f = Wᵀ·W and Wᵀ·v,
-    /// from the factorised blocks and the filaments' own right-hand sides `own` (3 per vertex);
-    /// the others keep those of the last solve.
-    pub(super) fn filament_products(
+    /// rhs ← rhs − G·K·ρ (the couplings' start-of-step forces added to the own forces), and
+    /// per filament marked `dirty`: v = L⁻¹·b, W = L⁻¹·G_f, S_f = Wᵀ·W and Wᵀ·v, from the
+    /// factorised blocks and the filaments' own right-hand sides `own` (3 per vertex); the
+    /// others keep those of the last solve. On `pool` the forces are added on one thread while
+    /// the filaments' jobs run on the others (each result as when they run in turn).
+    pub(super) fn forces_and_products(
         &mut self,
         blocks: &[Block],
         couplings: &[Coupling],
         own: &[f64],
         dirty: &[bool],
+        rhs: &mut [f64],
         pool: Option<&rayon::ThreadPool>,
     ) {
-        self.products.resize_with(blocks.len(), Default::default);
-        let (columns, slot_start, slot_column) =
-            (&self.columns, &self.slot_start, &self.slot_column);
-        let jobs = self
-            .products
-            .iter_mut()
-            .zip(blocks)
-            .enumerate()
-            .filter(|(fi, _)| dirty[*fi]);
-        run_jobs(
-            pool,
-            blocks.len(),
-            jobs,
-            |(fi, (p, blk))| {
-                let dim = 3 * blk.n;
-                let off = 3 * blk.first;
-                p.v.clear();
-                p.v.extend_from_slice(&own[off..off + dim]);
-                blk.factor.forward(&mut p.v, 0);
-                let slots = &slot_column[slot_start[fi] as usize..slot_start[fi + 1] as usize];
-                let m = slots.len();
-                p.w.clear();
-                p.w.resize(m * dim, 0.0);
-                p.first_row.clear();
-                for (s, &c) in slots.iter().enumerate() {
-                    let col = &columns[c as usize];
-                    let cp = &couplings[col.coupling as usize];
-                    let w = &mut p.w[s * dim..(s + 1) * dim];
-                    for a in 0..cp.len as usize {
-                        if cp.filament[a] as usize != fi {
-                            continue;
-                        }
-                        let l = 3 * (cp.vertex[a] as usize - blk.first);
-                        let e = entry(cp, col.axis, a);
-                        w[l] += e.x;
-                        w[l + 1] += e.y;
-                        w[l + 2] += e.z;
-                    }
-                    // pinned vertices carry zero gradients: the column may vanish here
-                    let first = w.iter().position(|&x| x != 0.0).unwrap_or(dim);
-                    if first < dim {
-                        blk.factor.forward(w, first);
-                    }
-                    p.first_row.push(first);
-                }
-                p.gram.clear();
-                p.gram.resize(m * m, 0.0);
-                p.wv.clear();
-                for s in 0..m {
-                    let ws = &p.w[s * dim..(s + 1) * dim];
-                    let fs = p.first_row[s];
-                    p.wv.push(dot_from(ws, &p.v, fs));
-                    // four entries of the row at a time (independent sums, one load of W_s)
-                    let mut t = 0;
-                    while t + 4 <= s + 1 {
-                        let from: [usize; 4] = std::array::from_fn(|k| fs.max(p.first_row[t + k]));
-                        let cols: [&[f64]; 4] =
-                            std::array::from_fn(|k| &p.w[(t + k) * dim..(t + k + 1) * dim]);
-                        let g = dot4_from(ws, cols, from);
-                        for (k, g) in g.into_iter().enumerate() {
-                            p.gram[s * m + t + k] = g;
-                            p.gram[(t + k) * m + s] = g;
-                        }
-                        t += 4;
-                    }
-                    for t in t..=s {
-                        let from = fs.max(p.first_row[t]);
-                        let g = dot_from(ws, &p.w[t * dim..(t + 1) * dim], from);
-                        p.gram[s * m + t] = g;
-                        p.gram[t * m + s] = g;
-                    }
-                }
-            },
-            |()| {},
-        );
+        let ContactSpace {
+            columns,
+            slot_start,
+            slot_column,
+            products,
+            ..
+        } = self;
+        let index = ColumnIndex {
+            columns,
+            slot_start,
+            slot_column,
+        };
+        match pool {
+            Some(p) => {
+                p.install(|| {
+                    rayon::join(
+                        || add_column_forces(index.columns, couplings, rhs),
+                        || filament_products(products, index, blocks, couplings, own, dirty, pool),
+                    )
+                });
+            }
+            None => {
+                add_column_forces(index.columns, couplings, rhs);
+                filament_products(products, index, blocks, couplings, own, dirty, pool);
+            }
+        }
     }
+}
 
+/// The columns and, per filament, its columns (CSR), as [`filament_products`] reads them.
+#[derive(Clone, Copy)]
+struct ColumnIndex<'a> {
+    columns: &'a [Column],
+    slot_start: &'a [u32],
+    slot_column: &'a [u32],
+}
+
+/// The filaments' products of [`ContactSpace::forces_and_products`].
+fn filament_products(
+    products: &mut Vec<FilamentProducts>,
+    index: ColumnIndex<'_>,
+    blocks: &[Block],
+    couplings: &[Coupling],
+    own: &[f64],
+    dirty: &[bool],
+    pool: Option<&rayon::ThreadPool>,
+) {
+    products.resize_with(blocks.len(), Default::default);
+    let ColumnIndex {
+        columns,
+        slot_start,
+        slot_column,
+    } = index;
+    let jobs = products
+        .iter_mut()
+        .zip(blocks)
+        .enumerate()
+        .filter(|(fi, _)| dirty[*fi]);
+    run_jobs(
+        pool,
+        blocks.len(),
+        jobs,
+        |(fi, (p, blk))| {
+            let dim = 3 * blk.n;
+            let off = 3 * blk.first;
+            p.v.clear();
+            p.v.extend_from_slice(&own[off..off + dim]);
+            blk.factor.forward(&mut p.v, 0);
+            let slots = &slot_column[slot_start[fi] as usize..slot_start[fi + 1] as usize];
+            let m = slots.len();
+            p.w.clear();
+            p.w.resize(m * dim, 0.0);
+            p.first_row.clear();
+            for (s, &c) in slots.iter().enumerate() {
+                let col = &columns[c as usize];
+                let cp = &couplings[col.coupling as usize];
+                let w = &mut p.w[s * dim..(s + 1) * dim];
+                for a in 0..cp.len as usize {
+                    if cp.filament[a] as usize != fi {
+                        continue;
+                    }
+                    let l = 3 * (cp.vertex[a] as usize - blk.first);
+                    let e = entry(cp, col.axis, a);
+                    w[l] += e.x;
+                    w[l + 1] += e.y;
+                    w[l + 2] += e.z;
+                }
+                // pinned vertices carry zero gradients: the column may vanish here
+                let first = w.iter().position(|&x| x != 0.0).unwrap_or(dim);
+                if first < dim {
+                    blk.factor.forward(w, first);
+                }
+                p.first_row.push(first);
+            }
+            p.gram.clear();
+            p.gram.resize(m * m, 0.0);
+            p.wv.clear();
+            for s in 0..m {
+                let ws = &p.w[s * dim..(s + 1) * dim];
+                let fs = p.first_row[s];
+                p.wv.push(dot_from(ws, &p.v, fs));
+                // four entries of the row at a time (independent sums, one load of W_s)
+                let mut t = 0;
+                while t + 4 <= s + 1 {
+                    let from: [usize; 4] = std::array::from_fn(|k| fs.max(p.first_row[t + k]));
+                    let cols: [&[f64]; 4] =
+                        std::array::from_fn(|k| &p.w[(t + k) * dim..(t + k + 1) * dim]);
+                    let g = dot4_from(ws, cols, from);
+                    for (k, g) in g.into_iter().enumerate() {
+                        p.gram[s * m + t + k] = g;
+                        p.gram[(t + k) * m + s] = g;
+                    }
+                    t += 4;
+                }
+                for t in t..=s {
+                    let from = fs.max(p.first_row[t]);
+                    let g = dot_from(ws, &p.w[t * dim..(t + 1) * dim], from);
+                    p.gram[s * m + t] = g;
+                    p.gram[t * m + s] = g;
+                }
+            }
+        },
+        |()| {},
+    );
+}
+
+impl ContactSpace {
     /// Assembles S = K⁻¹ + Σ_f S_f (its lower triangle, CSR: row c holds the columns d ≤ c in
     /// ascending order, the diagonal last) and the right-hand side Gᵀ·B⁻¹·b + ρ, then the
     /// preconditioner's blocks. Large systems do it on the two threads of `pool`, each row and

@@ -211,6 +211,58 @@ fn run_jobs<T: Send, R: Send>(
     }
 }
 
+/// The largest of |x_i − start_i| (µm) over one filament's vertices: the first NaN if any.
+fn largest_displacement(x: &[Vector3<f64>], start: &[Vector3<f64>]) -> f64 {
+    let mut largest = 0.0;
+    for (p, q) in x.iter().zip(start) {
+        let d = (p - q).norm();
+        if !(d <= largest) {
+            largest = d;
+            if d.is_nan() {
+                break;
+            }
+        }
+    }
+    largest
+}
+
+/// Vertices per job of [`move_vertices`].
+const MOVE_CHUNK: usize = 4096;
+
+/// positions = start + Δx and `moved` = |Δx| per vertex, on `pool` in chunks when there are
+/// several (each vertex on its own).
+fn move_vertices(
+    pool: Option<&rayon::ThreadPool>,
+    positions: &mut [Vector3<f64>],
+    start: &[Vector3<f64>],
+    dx: &[f64],
+    moved: &mut Vec<f64>,
+) {
+    moved.clear();
+    moved.resize(positions.len(), 0.0);
+    let run = |(x, (s, (d, m))): (&mut [Vector3<f64>], (&[Vector3<f64>], (&[f64], &mut [f64])))| {
+        for (i, (x, s)) in x.iter_mut().zip(s).enumerate() {
+            let d = Vector3::new(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
+            *x = s + d;
+            m[i] = d.norm();
+        }
+    };
+    match pool {
+        Some(p) if positions.len() > MOVE_CHUNK => p.install(|| {
+            positions
+                .par_chunks_mut(MOVE_CHUNK)
+                .zip(
+                    start.par_chunks(MOVE_CHUNK).zip(
+                        dx.par_chunks(3 * MOVE_CHUNK)
+                            .zip(moved.par_chunks_mut(MOVE_CHUNK)),
+                    ),
+                )
+                .for_each(run)
+        }),
+        _ => run((positions, (start, (dx, moved)))),
+    }
+}
+
 /// Items per job of [`flag_each`].
 const FLAG_CHUNK: usize = 2048;
 
@@ -423,8 +475,14 @@ impl Mechanics {
             }
             let space = &mut self.contact_space;
             self.rhs.clone_from(&self.own);
-            space.add_column_forces(couplings, &mut self.rhs);
-            space.filament_products(&self.blocks, couplings, &self.own, &self.dirty, pool);
+            space.forces_and_products(
+                &self.blocks,
+                couplings,
+                &self.own,
+                &self.dirty,
+                &mut self.rhs,
+                pool,
+            );
             // without couplings the blocks are the exact solve; with them, the contact-space
             // solve starts from the forces of the last solve of the step
             if space.columns() > 0 {
@@ -449,12 +507,7 @@ impl Mechanics {
                 }
             }
             space.displacements(&self.blocks, &mut self.dx, pool);
-            self.moved.clear();
-            for i in 0..nv {
-                let d = Vector3::new(self.dx[3 * i], self.dx[3 * i + 1], self.dx[3 * i + 2]);
-                positions[i] = self.start[i] + d;
-                self.moved.push(d.norm());
-            }
+            move_vertices(pool, positions, &self.start, &self.dx, &mut self.moved);
             // contact consistency: a wall or steric contact penetrated at the end of the step
             // joins the solve; steric contacts are re-linearised about the end of the step
             // (semi-smooth Newton) while their linear model misses the true distance by more
@@ -537,7 +590,9 @@ impl Mechanics {
             }
         }
         out.active_couplings = couplings.iter().filter(|c| c.active).count() as u32;
-        // exact segment lengths
+        // exact segment lengths, and the largest displacement of the step
+        let start = &self.start;
+        let (mut filament, mut seen_nan) = (0u32, false);
         let mut rest = &mut positions[..];
         let jobs = self
             .blocks
@@ -548,7 +603,7 @@ impl Mechanics {
             nf,
             jobs,
             |(x, blk)| {
-                restore_lengths(
+                let error = restore_lengths(
                     x,
                     blk.b,
                     blk.fixed,
@@ -556,22 +611,23 @@ impl Mechanics {
                     20,
                     &mut blk.constraints,
                 )
-                .max_relative_error
+                .max_relative_error;
+                (
+                    error,
+                    largest_displacement(x, &start[blk.first..blk.first + blk.n]),
+                )
             },
-            |e| out.length_error = out.length_error.max(e),
-        );
-        for (fi, blk) in self.blocks.iter().enumerate() {
-            for v in blk.first..blk.first + blk.n {
-                let d = (positions[v] - self.start[v]).norm();
-                if !(d <= out.max_displacement) {
+            |(e, d)| {
+                out.length_error = out.length_error.max(e);
+                // the first largest (or NaN) in filament order, as one scan of the vertices
+                if !seen_nan && !(d <= out.max_displacement) {
                     out.max_displacement = d;
-                    out.max_displacement_filament = fi as u32;
-                    if d.is_nan() {
-                        return out;
-                    }
+                    out.max_displacement_filament = filament;
+                    seen_nan = d.is_nan();
                 }
-            }
-        }
+                filament += 1;
+            },
+        );
         out
     }
 
