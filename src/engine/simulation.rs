@@ -120,7 +120,10 @@ pub struct Simulation {
     warm_index: Vec<u32>,
     candidates: Vec<Candidate>,
     bottom: BottomSegments,
+    /// Per vertex, the steric contact force at the end of the step (pN), filled at the plus
+    /// ends only (the growth law's load), and which vertices are plus ends.
     tip_contact: Vec<Vector3<f64>>,
+    plus_end: Vec<bool>,
     spare: Vec<Vector3<f64>>,
     /// Scratch of `grow`, kept to reuse its storage: plus-end loads and the next filament list.
     loads: Vec<f64>,
@@ -214,6 +217,7 @@ impl Simulation {
             candidates: Vec::new(),
             bottom: BottomSegments::default(),
             tip_contact: Vec::new(),
+            plus_end: Vec::new(),
             spare: Vec::new(),
             loads: Vec::new(),
             spare_filaments: Vec::new(),
@@ -373,12 +377,27 @@ impl Simulation {
         } else {
             self.world.contact_forces.clear();
         }
-        // contact forces at the end of the step, for the growth law
+        // contact forces on the plus ends at the end of the step, for the growth law (only
+        // the contacts that touch a plus end are evaluated; the other vertices keep 0)
+        let nv = self.world.positions.len();
         self.tip_contact.clear();
-        self.tip_contact
-            .resize(self.world.positions.len(), Vector3::zeros());
+        self.tip_contact.resize(nv, Vector3::zeros());
+        self.plus_end.clear();
+        self.plus_end.resize(nv, false);
+        for f in &self.world.filaments {
+            self.plus_end[f.range().end - 1] = true;
+        }
         let dx = self.mechanics.displacements();
-        for cp in self.couplings.iter().filter(|c| c.active && c.unilateral) {
+        let touches_tip = |cp: &Coupling| {
+            cp.vertex[..cp.len as usize]
+                .iter()
+                .any(|&v| self.plus_end[v as usize])
+        };
+        for cp in self
+            .couplings
+            .iter()
+            .filter(|c| c.active && c.unilateral && touches_tip(c))
+        {
             let r = cp.residual_after(dx);
             for a in 0..cp.len as usize {
                 self.tip_contact[cp.vertex[a] as usize] -= cp.grad[a] * (cp.k * r);
