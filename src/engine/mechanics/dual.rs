@@ -536,7 +536,10 @@ impl ContactSpace {
     pub(super) fn assemble(&mut self, pool: Option<&rayon::ThreadPool>) {
         let nc = self.columns.len();
         let pool = pool.filter(|p| nc >= MIN_PARALLEL_COLUMNS && p.current_num_threads() >= 2);
-        let cut = if pool.is_some() { nc / 2 } else { nc };
+        let cut = match pool {
+            Some(_) => half_of_the_entries(&self.columns),
+            None => nc,
+        };
         let rows = RowSource {
             columns: &self.columns,
             slot_start: &self.slot_start,
@@ -584,7 +587,16 @@ impl ContactSpace {
         }
         self.row_split.clear();
         self.row_split.resize(self.columns.len(), 0);
-        let cut = if pool.is_some() { groups / 2 } else { groups };
+        // the halves' groups hold about half of the rows' entries each (the work of a group
+        // is its rows' split and its block's factorisation)
+        let cut = match pool {
+            Some(_) => {
+                let half = self.rows.column.len() as u32 / 2;
+                let start = &self.rows.start;
+                self.group_start[..groups].partition_point(|&c| start[c as usize] < half)
+            }
+            None => groups,
+        };
         let (first_size, first_columns) = match cut < groups {
             true => (self.group_offset[cut], self.group_start[cut] as usize),
             false => (size, self.columns.len()),
@@ -718,6 +730,28 @@ impl ContactSpace {
             |()| {},
         );
     }
+}
+
+/// The row at which the lower triangle of S is cut so that both parts hold about half of its
+/// entries, estimated before it is assembled: row c has at most one entry per earlier column
+/// on each of its filaments, which its slots count.
+fn half_of_the_entries(columns: &[Column]) -> usize {
+    let reach = |col: &Column| {
+        let second = match col.filaments[1] != col.filaments[0] {
+            true => col.slots[1] as u64,
+            false => 0,
+        };
+        col.slots[0] as u64 + second + 1
+    };
+    let total: u64 = columns.iter().map(reach).sum();
+    let mut sum = 0;
+    columns
+        .iter()
+        .position(|col| {
+            sum += reach(col);
+            2 * sum >= total
+        })
+        .map_or(columns.len(), |c| c + 1)
 }
 
 /// Rows of S in CSR: `start` (one more than the rows, from 0), their columns and values, and
@@ -1689,6 +1723,32 @@ mod tests {
                 space.columns.iter().map(key).collect::<Vec<_>>(),
                 expected.iter().map(key).collect::<Vec<_>>()
             );
+        }
+
+        #[test]
+        fn the_assembly_cut_halves_the_rows_reach(
+            slots in prop::collection::vec((0u32..60, 0u32..60, any::<bool>()), 0..200),
+        ) {
+            let columns: Vec<Column> = slots
+                .iter()
+                .map(|&(a, b, one_filament)| Column {
+                    filaments: [0, if one_filament { 0 } else { 1 }],
+                    slots: [a, b],
+                    ..Column::default()
+                })
+                .collect();
+            let reach = |c: &Column| {
+                1 + c.slots[0] as u64 + (c.filaments[1] != c.filaments[0]) as u64 * c.slots[1] as u64
+            };
+            let total: u64 = columns.iter().map(reach).sum();
+            let cut = half_of_the_entries(&columns);
+            prop_assert!(cut <= columns.len());
+            let before: u64 = columns[..cut].iter().map(reach).sum();
+            // the first part holds half of the reach, and not one row more than it needs
+            prop_assert!(2 * before >= total);
+            if cut > 0 {
+                prop_assert!(2 * (before - reach(&columns[cut - 1])) < total);
+            }
         }
     }
 }
