@@ -3,8 +3,7 @@
 //! `scenes/bench_N{250,1000,4000}.toml` are loaded as shipped; other counts load
 //! `scenes/bench_N1000.toml` with `filament.initial_count` overridden. The scenes declare
 //! `[steric]` (DESIGN.md's bench has it on). Set `ACTINET_BENCH_STERIC=off` to strip the section
-//! (the comparable C++ row is then "steric off"); it is also stripped, with a note, if the scene
-//! parser refuses it.
+//! (the comparable C++ row is then "steric off").
 
 #![allow(dead_code)]
 
@@ -14,8 +13,8 @@ use std::path::PathBuf;
 /// Filament counts that have a shipped scene file.
 pub const SHIPPED: [u32; 3] = [250, 1000, 4000];
 
-/// The bench scene with `n` filaments and `run.threads = threads`, and a one-line note on how
-/// its `[steric]` section was treated.
+/// The bench scene with `n` filaments and `run.threads = threads`, and a one-line note on its
+/// `[steric]` section.
 pub fn bench_scene(n: u32, threads: u32) -> (Scene, String) {
     bench_scene_with(n, threads, &[])
 }
@@ -36,36 +35,20 @@ pub fn bench_scene_with(n: u32, threads: u32, extra: &[&str]) -> (Scene, String)
         format!("run.threads={threads}"),
     ];
     overrides.extend(extra.iter().map(|s| s.to_string()));
-    let strip = std::env::var("ACTINET_BENCH_STERIC").is_ok_and(|v| v == "off");
-    if !strip {
-        match Scene::from_toml_with_overrides(&text, &name, &overrides) {
-            Ok((scene, _)) => {
-                let note = match &scene.steric {
-                    Some(s) => format!(
-                        "[steric] stiffness = {} declared and accepted (actinet {} computes no \
-                         steric forces yet: it only enters the axial penalty)",
-                        s.stiffness,
-                        actinet::VERSION
-                    ),
-                    None => "no [steric] section".to_string(),
-                };
-                return (scene, note);
-            }
-            Err(e) if e.to_string().contains("steric") => {
-                let (scene, _) = parse_without_steric(&text, &name, &overrides);
-                return (
-                    scene,
-                    format!("[steric] refused by the parser ({e}): stripped"),
-                );
-            }
-            Err(e) => panic!("{e}"),
-        }
+    if std::env::var("ACTINET_BENCH_STERIC").is_ok_and(|v| v == "off") {
+        let (scene, _) = parse_without_steric(&text, &name, &overrides);
+        return (
+            scene,
+            "[steric] stripped (ACTINET_BENCH_STERIC=off)".to_string(),
+        );
     }
-    let (scene, _) = parse_without_steric(&text, &name, &overrides);
-    (
-        scene,
-        "[steric] stripped (ACTINET_BENCH_STERIC=off)".to_string(),
-    )
+    let (scene, _) =
+        Scene::from_toml_with_overrides(&text, &name, &overrides).unwrap_or_else(|e| panic!("{e}"));
+    let note = match &scene.steric {
+        Some(s) => format!("[steric] on, stiffness {} pN/µm", s.stiffness),
+        None => "no [steric] section".to_string(),
+    };
+    (scene, note)
 }
 
 fn parse_without_steric(
