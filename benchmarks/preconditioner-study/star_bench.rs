@@ -18,6 +18,9 @@
 //! residuals scattered through S's full rows, residuals gathered from them with the stars'
 //! explicit inverses, and S never formed (each star's residual from y_f = W_f·z, the
 //! filaments' factors W_f = L_f⁻¹·G_f that the dump holds; checked against S entry by entry).
+//!
+//! Last line: the engine's CG error after k iterations (against a solve to 1e-14), split into
+//! its compliance energy eᵀ·K⁻¹·e and its mobility energy ‖W·e‖².
 use std::time::Instant;
 
 fn read<T: Copy>(dir: &str, k: usize, name: &str) -> Vec<T> {
@@ -462,6 +465,39 @@ fn pcg(s: &Full, b: &[f64], x0: &[f64], test: &Test, mut precondition: impl FnMu
     3000
 }
 
+/// PCG for at most `max_it` iterations or to ‖r‖₂ ≤ `rel_tol`·‖b‖₂: (iterations, x).
+fn pcg_until(s: &Full, b: &[f64], x0: &[f64], max_it: usize, rel_tol: f64, mut precondition: impl FnMut(&[f64], &mut [f64])) -> (usize, Vec<f64>) {
+    let n = b.len();
+    let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+    let b_norm = norm(b);
+    let mut x = x0.to_vec();
+    let mut q = vec![0.0; n];
+    s.multiply(&x, &mut q);
+    let mut r: Vec<f64> = b.iter().zip(&q).map(|(b, q)| b - q).collect();
+    let mut z = vec![0.0; n];
+    precondition(&r, &mut z);
+    let mut p = z.clone();
+    let mut rz: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
+    for it in 1..=max_it {
+        s.multiply(&p, &mut q);
+        let alpha = rz / p.iter().zip(&q).map(|(a, b)| a * b).sum::<f64>();
+        for i in 0..n {
+            x[i] += alpha * p[i];
+            r[i] -= alpha * q[i];
+        }
+        if norm(&r) <= rel_tol * b_norm {
+            return (it, x);
+        }
+        precondition(&r, &mut z);
+        let rz2: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
+        for i in 0..n {
+            p[i] = z[i] + rz2 / rz * p[i];
+        }
+        rz = rz2;
+    }
+    (max_it, x)
+}
+
 fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
     (0..reps)
         .map(|_| {
@@ -568,6 +604,34 @@ fn main() {
     let t_factored = best_of(30, || fac.apply_stars(&star, &star_of, &star_inv, &r, &mut z, &mut y, &mut local, &mut delta));
     let t_fmul = best_of(30, || fac.multiply(&r, &mut z, &mut y));
     let t_inv = best_of(3, || drop(star.inverses()));
+    // What the slow error is: the CG's error after k iterations of the engine's preconditioner,
+    // split into its compliance energy eᵀ·K⁻¹·e and its mobility energy ‖W·e‖² (S = K⁻¹ + WᵀW).
+    // A self-stress (contact forces that move no filament) has mobility energy near zero.
+    let (exact_it, exact) = pcg_until(&full, &rhs, &mu, 5000, 1e-14, |r, z| ssor.apply(&full, r, z, &mut local));
+    let energies = |e: &[f64], y: &mut [Vec<f64>]| {
+        fac.spread(e, y);
+        let mobility: f64 = y.iter().flatten().map(|v| v * v).sum();
+        let compliance: f64 = e.iter().zip(&fac.compliance).map(|(v, k)| v * v * k).sum();
+        (compliance, mobility)
+    };
+    let mut diagnosis = Vec::new();
+    for k in [0usize, 10, 20, 30, 40, 50] {
+        let (_, xk) = pcg_until(&full, &rhs, &mu, k, 0.0, |r, z| ssor.apply(&full, r, z, &mut local));
+        let e: Vec<f64> = exact.iter().zip(&xk).map(|(a, b)| a - b).collect();
+        let (c, m) = energies(&e, &mut y);
+        diagnosis.push(format!("{k}: {:.2e} ({:.0} % compliance)", c + m, 100.0 * c / (c + m)));
+    }
+    // a random vector's split, for scale
+    let mut seed = 0x2545F4914F6CDD1Du64;
+    let random: Vec<f64> = (0..n)
+        .map(|_| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        })
+        .collect();
+    let (rc, rm) = energies(&random, &mut y);
     println!(
         "solve {k}: {n} columns, {} lower entries, {} groups, {} stars (mean {:.1} columns, {} dense entries)",
         column.len(),
@@ -594,5 +658,10 @@ fn main() {
         "  from the factors W (S not formed; largest relative difference from S {worst:.1e}): stars {:.3} ms per application, product with S {:.3} ms, CG iterations {it_factored}",
         1e3 * t_factored,
         1e3 * t_fmul
+    );
+    println!(
+        "  the CG's error energy after k iterations (engine's preconditioner; the exact solution from {exact_it} iterations): {}; a random vector: {:.0} % compliance",
+        diagnosis.join(", "),
+        100.0 * rc / (rc + rm)
     );
 }
