@@ -24,7 +24,13 @@ fn main() -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     let (scene, _) = Scene::from_toml_with_overrides(&state.scene_toml, "scene.toml", overrides)
         .map_err(|e| e.to_string())?;
-    let mut sim = Simulation::from_state(scene, state.world, Default::default(), state.last);
+    let mut sim = Simulation::from_state(
+        scene,
+        state.world,
+        Default::default(),
+        state.last,
+        state.window,
+    );
     let t0 = sim.time();
     let clock = std::time::Instant::now();
     for _ in 0..steps {

@@ -69,7 +69,13 @@ fn main() -> Result<(), String> {
         let (scene, _) =
             Scene::from_toml_with_overrides(&state.scene_toml, "scene.toml", overrides)
                 .map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut sim = Simulation::from_state(scene, state.world, Default::default(), state.last);
+        let mut sim = Simulation::from_state(
+            scene,
+            state.world,
+            Default::default(),
+            state.last,
+            state.window,
+        );
         let (t0, vertices) = (sim.time(), sim.world.positions.len());
         let clock = std::time::Instant::now();
         for _ in 0..steps {

@@ -24,7 +24,7 @@
 //! new one, and the outputs at least as long as it says. Resume cuts them back to those
 //! lengths, which removes any rows written after the checkpoint.
 
-use crate::engine::simulation::{Counters, StepReport};
+use crate::engine::simulation::{Counters, SampleWindow, StepReport};
 use crate::error::RunError;
 use crate::model::World;
 use crate::output::atomic::{temporary_path, write_atomic};
@@ -47,6 +47,9 @@ pub struct RunState {
     pub counters: Counters,
     /// σ_top and σ_bottom of the last step (the next `timeseries.csv` row may show them).
     pub last: StepReport,
+    /// Sums of the sample interval under way (its `timeseries.csv` row is not yet written).
+    #[serde(default)]
+    pub window: SampleWindow,
     /// Length of `timeseries.csv` at the checkpoint (bytes).
     pub timeseries_bytes: u64,
     /// Length of `positions.csv` at the checkpoint (bytes), when the scene writes it.
@@ -316,6 +319,7 @@ mod tests {
             world: sim.world.clone(),
             counters: sim.counters(),
             last: sim.last_report(),
+            window: sim.sample_window(),
             timeseries_bytes: 10,
             positions_bytes: None,
             layers_bytes: None,
@@ -341,7 +345,8 @@ mod tests {
             ..scene.clone()
         };
         assert_eq!(&unstamped, sim.scene(), "the resolved scene round-trips");
-        let mut resumed = Simulation::from_state(scene, back.world, back.counters, back.last);
+        let mut resumed =
+            Simulation::from_state(scene, back.world, back.counters, back.last, back.window);
         assert_eq!(resumed.world.digest(), sim.world.digest());
         for _ in 0..100 {
             sim.step().unwrap();

@@ -49,12 +49,13 @@ pub(crate) struct Outputs {
 impl Outputs {
     /// Writes the rows of one sample; an observable that is not finite is not written but
     /// returned as the error that stops the run (never a silent `inf` or `NaN` in the file).
-    fn sample(&mut self, sim: &Simulation) -> Result<Result<(), NumericsError>, RunError> {
+    fn sample(&mut self, sim: &mut Simulation) -> Result<Result<(), NumericsError>, RunError> {
         let o = sim.observables();
         if let Some(e) = non_finite(&o, sim.world.step) {
             return Ok(Err(e));
         }
         self.series.write(&o)?;
+        sim.begin_sample_window();
         if let Some(p) = self.positions.as_mut() {
             p.write(sim.time(), &sim.world)?;
         }
@@ -89,6 +90,16 @@ fn non_finite(o: &Observables, step: u64) -> Option<NumericsError> {
         (
             "bottom_stress",
             o.bottom_stress,
+            "the piston area underflows (piston.radius) or wall forces overflow",
+        ),
+        (
+            "lid_stress_mean",
+            o.lid_stress_mean,
+            "the piston area underflows (piston.radius) or wall forces overflow",
+        ),
+        (
+            "bottom_stress_mean",
+            o.bottom_stress_mean,
             "the piston area underflows (piston.radius) or wall forces overflow",
         ),
         (
@@ -178,6 +189,7 @@ pub fn resume(dir: &Path, opts: &ResumeOptions) -> Result<Summary, RunError> {
         world,
         counters,
         last,
+        window,
         timeseries_bytes,
         positions_bytes,
         layers_bytes,
@@ -200,7 +212,7 @@ pub fn resume(dir: &Path, opts: &ResumeOptions) -> Result<Summary, RunError> {
             "the checkpoint and the scene disagree about output.layers",
         ));
     }
-    let sim = Simulation::from_state(scene, world, counters, last);
+    let sim = Simulation::from_state(scene, world, counters, last, window);
     let out = Outputs {
         series: TimeseriesWriter::reopen(dir, timeseries_bytes)?,
         positions: match positions_bytes {
@@ -264,6 +276,7 @@ impl Progress {
             world: sim.world.clone(),
             counters: sim.counters(),
             last: sim.last_report(),
+            window: sim.sample_window(),
             timeseries_bytes: out.series.durable_len()?,
             positions_bytes,
             layers_bytes,
@@ -293,7 +306,7 @@ fn drive(
     let started = Instant::now();
     let mut failure = None;
     if initial {
-        if let Err(e) = out.sample(&sim)? {
+        if let Err(e) = out.sample(&mut sim)? {
             failure = Some(e);
         } else if state.checkpoint_steps.is_some() {
             state.checkpoint(dir, &sim, &mut out, 0.0)?;
@@ -308,7 +321,7 @@ fn drive(
             break;
         }
         if k % every == 0 || k == steps {
-            if let Err(e) = out.sample(&sim)? {
+            if let Err(e) = out.sample(&mut sim)? {
                 failure = Some(e);
                 break;
             }

@@ -391,22 +391,22 @@ fn quantile(sorted: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
-/// Steric overlaps 2r − d of all non-bonded segment pairs (REFERENCE.md §2f), at the end of
+/// Steric overlaps 2r − d of all non-bonded segment pairs (docs/model.md), at the end of
 /// every step of the 1273 Pa run, found by an exact all-pairs sweep independent of the
-/// engine's contact grid. A contact carrying f overlaps by f/K; full overlap (d = 0) is the
-/// barrier 2r·K = 50 pN, beyond which filaments pass through each other.
+/// engine's contact grid, and the engine's own count of pairs that passed through each other
+/// (`counters.crossings`, engine::crossings). A contact carrying f overlaps by f/K; full
+/// overlap (d = 0) is the barrier 2r·K = 50 pN.
 ///
 /// Tolerances, on pairs of "established" segments (every pair except those involving the
 /// only segment of a newborn daughter, below):
-/// * no pass-through: the largest overlap over the run stays below 0.95·2r = 9.5 nm
-///   (47.5 pN): deeper, the centrelines are within 0.5 nm and the pair is crossing;
 /// * contacts resolved: in 99% of the steps the largest overlap is below r = 5 nm (25 pN, half
-///   the barrier; the centreline of neither segment enters the other's core).
-///
-/// Measured before this branch's fixes (search margin 22 nm, 4 contact solves per step): the
-/// largest established overlap was 9.96 nm and its 99th percentile over steps 9.0 nm (the
-/// contact set was still changing after the last solve in 87% of the steps, and pairs
-/// tunnelled in from beyond the margin). After them: see the report printed by the test.
+///   the barrier; the centreline of neither segment enters the other's core);
+/// * crossings: fewer than 1.5 per filament-second. A contact's gap is signed by the side its
+///   pair started the step on, so a pair that jumped across within a step is pushed back
+///   (through a deep overlap, which is why the largest overlap is reported, not bounded).
+///   Measured on this run: 34 crossings, 0.68 per filament-second; with the unsigned gap of
+///   earlier versions (a jump across settled on the far side, at a shallow overlap) 774, 15.1
+///   per filament-second.
 ///
 /// Newborn daughters (2 vertices, ℓ < 40 nm, the first ~39 ms of their life) are measured and
 /// reported, not bounded: their only segment starts on the mother's axis, inside the steric
@@ -416,7 +416,7 @@ fn quantile(sorted: &[f64], p: f64) -> f64 {
 /// contact solver.
 #[test]
 #[cfg_attr(debug_assertions, ignore = "network runs: use cargo test --release")]
-fn established_contacts_do_not_pass_through_at_1273_pa() {
+fn established_contacts_are_resolved_and_rarely_cross_at_1273_pa() {
     let r = timed("overlaps (waits for the 1273 Pa run)", nc::high);
     let mut est: Vec<f64> = r
         .step_overlaps
@@ -446,14 +446,19 @@ fn established_contacts_do_not_pass_through_at_1273_pa() {
     let c = &r.counters;
     eprintln!(
         "steps with the contact set unsettled after the last solve: {} of {}; solves {}, CG \
-         iterations {}",
-        c.unsettled_contacts, c.steps, c.solves, c.cg_iterations
+         iterations {}; crossings {} ({:.3} per filament-second)",
+        c.unsettled_contacts,
+        c.steps,
+        c.solves,
+        c.cg_iterations,
+        c.crossings,
+        c.crossings as f64 / (c.filament_steps as f64 * r.dt)
     );
-    let worst = *est.last().unwrap();
+    let per_filament_second = c.crossings as f64 / (c.filament_steps as f64 * r.dt);
     assert!(
-        worst <= 0.95 * r.contact,
-        "an established contact overlapped by {:.2} nm: passing through",
-        nm(worst)
+        per_filament_second < 1.5,
+        "{} crossings, {per_filament_second:.3} per filament-second",
+        c.crossings
     );
     let p99 = quantile(&est, 0.99);
     assert!(

@@ -9,7 +9,8 @@
 //! so the step stays a symmetric positive-definite linear solve.
 
 use crate::model::World;
-use crate::physics::{branch, steric};
+use crate::physics::branch;
+use crate::physics::steric::Separation;
 use crate::spatial::SegmentGrid;
 use nalgebra::Vector3;
 
@@ -44,31 +45,40 @@ pub struct Coupling {
     pub active: bool,
     /// Contact distance 2r of a steric contact (µm); 0 for other couplings.
     pub contact: f64,
+    /// Side of a steric contact: the unit separation of its segments at the start of the
+    /// step (first segment minus second), zero when a closest point was at a segment end
+    /// ([`Separation::side`]). The contact's gap is signed by it, so that a step cannot
+    /// settle a pair on the far side of each other.
+    pub side: Vector3<f64>,
     /// Times this contact was re-linearised in the current step.
     pub relinearized: u8,
 }
 
 impl Coupling {
-    /// True closest distance of a steric contact's two segments at positions `pos` (µm).
-    pub fn true_distance(&self, pos: &[Vector3<f64>]) -> f64 {
+    /// Closest-point separation of a steric contact's two segments at positions `pos`.
+    pub fn separation(&self, pos: &[Vector3<f64>]) -> Separation {
         let [a0, a1, b0, b1] = self.vertex.map(|v| v as usize);
-        steric::closest_points(&pos[a0], &pos[a1], &pos[b0], &pos[b1])
-            .2
-            .sqrt()
+        Separation::of(&pos[a0], &pos[a1], &pos[b0], &pos[b1])
+    }
+
+    /// Closest distance of a steric contact's two segments at positions `pos` (µm), negative
+    /// when they crossed relative to the contact's side.
+    pub fn signed_distance(&self, pos: &[Vector3<f64>]) -> f64 {
+        self.separation(pos).signed(&self.side).0
     }
 
     /// Re-linearises a steric contact about the candidate positions `pos` = start + `dx`:
-    /// closest points, normal and distance d* there, so that the linear model is exact at the
-    /// candidate (residual ρ = d* − 2r − g·Δx*). Returns d*.
+    /// closest points, normal and signed distance d* there (the normal kept on the contact's
+    /// side, d* < 0 for a pair that passed through each other), so that the linear model is
+    /// exact at the candidate (residual ρ = d* − 2r − g·Δx*) and pushes a crossed pair back.
+    /// Returns d*.
     pub fn relinearize_steric(&mut self, pos: &[Vector3<f64>], dx: &[f64], pinned: &[bool]) -> f64 {
-        let [a0, a1, b0, b1] = self.vertex.map(|v| v as usize);
-        let (p0, p1, q0, q1) = (&pos[a0], &pos[a1], &pos[b0], &pos[b1]);
-        let (s, t, d2) = steric::closest_points(p0, p1, q0, q1);
-        let d = d2.sqrt();
-        if d == 0.0 {
+        let sep = self.separation(pos);
+        let (d, n) = sep.signed(&self.side);
+        if n == Vector3::zeros() {
             return d;
         }
-        let n = ((p0 + (p1 - p0) * s) - (q0 + (q1 - q0) * t)) / d;
+        let (s, t) = (sep.s, sep.t);
         let w = [1.0 - s, s, -(1.0 - t), -t];
         let mut moved = 0.0;
         for a in 0..4 {
@@ -143,9 +153,10 @@ pub struct Candidate {
 }
 
 impl Candidate {
-    /// The steric contact of this pair (stiffness `k`, contact distance `contact`), active,
-    /// with its linearisation still to be made ([`Coupling::relinearize_steric`]).
-    pub fn contact(&self, k: f64, contact: f64) -> Coupling {
+    /// The steric contact of this pair (stiffness `k`, contact distance `contact`, side
+    /// `side` at the start of the step), active, with its linearisation still to be made
+    /// ([`Coupling::relinearize_steric`]).
+    pub fn contact(&self, k: f64, contact: f64, side: Vector3<f64>) -> Coupling {
         let [a, b] = self.vertex;
         let [fa, fb] = self.filament;
         Coupling {
@@ -159,16 +170,15 @@ impl Candidate {
             unilateral: true,
             active: true,
             contact,
+            side,
             relinearized: 0,
         }
     }
 
-    /// True closest distance of the two segments at positions `pos` (µm).
-    pub fn true_distance(&self, pos: &[Vector3<f64>]) -> f64 {
+    /// Closest-point separation of the two segments at positions `pos`.
+    pub fn separation(&self, pos: &[Vector3<f64>]) -> Separation {
         let [a, b] = self.vertex.map(|v| v as usize);
-        steric::closest_points(&pos[a], &pos[a + 1], &pos[b], &pos[b + 1])
-            .2
-            .sqrt()
+        Separation::of(&pos[a], &pos[a + 1], &pos[b], &pos[b + 1])
     }
 }
 
@@ -321,7 +331,8 @@ impl ContactSearch {
                 }
                 let (a0, b0) = (si.vertex as usize, sj.vertex as usize);
                 let ([p0, p1], [q0, q1]) = (&si.ends, &sj.ends);
-                let (s, t, d2) = steric::closest_points(p0, p1, q0, q1);
+                let sep = Separation::of(p0, p1, q0, q1);
+                let (s, t, d2) = (sep.s, sep.t, sep.vector.norm_squared());
                 if d2 >= reach * reach {
                     return;
                 }
@@ -335,7 +346,7 @@ impl ContactSearch {
                     return;
                 }
                 let n = if d > 0.0 {
-                    ((p0 + (p1 - p0) * s) - (q0 + (q1 - q0) * t)) / d
+                    sep.vector / d
                 } else {
                     Vector3::z()
                 };
@@ -359,6 +370,7 @@ impl ContactSearch {
                     unilateral: true,
                     active: true,
                     contact: c.contact,
+                    side: sep.side(),
                     relinearized: 0,
                 });
             };
@@ -424,6 +436,7 @@ pub fn branch_couplings(world: &World, c: &BranchConstants, out: &mut Vec<Coupli
             unilateral: false,
             active: true,
             contact: 0.0,
+            side: Vector3::zeros(),
             relinearized: 0,
         });
         if c.angular_stiffness > 0.0 {
@@ -441,6 +454,7 @@ pub fn branch_couplings(world: &World, c: &BranchConstants, out: &mut Vec<Coupli
                 unilateral: false,
                 active: true,
                 contact: 0.0,
+                side: Vector3::zeros(),
                 relinearized: 0,
             });
         }

@@ -13,6 +13,7 @@
 //! 6. **lid** ([`lid`]): the numerical AFM moves the lid.
 
 pub mod coupling;
+pub mod crossings;
 pub mod growth;
 pub mod lid;
 pub mod mechanics;

@@ -3,6 +3,7 @@
 use super::coupling::{
     branch_couplings, BranchConstants, Candidate, ContactSearch, Coupling, StericConstants,
 };
+use super::crossings::Crossings;
 use super::growth::{averaged_load, load_memory, next_vertex_count, resample, MIN_LENGTH};
 use super::lid::LidControl;
 use super::mechanics::{
@@ -15,7 +16,7 @@ use crate::model::{Filament, World};
 use crate::physics::confinement::Walls;
 use crate::physics::constraints::{restore_lengths, ConstraintWorkspace};
 use crate::physics::{drag, ratchet};
-use crate::scene::Scene;
+use crate::scene::{LidMode, Scene};
 use crate::solver::cg::CgParams;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -38,9 +39,9 @@ pub struct Observables {
     pub mean_length: f64,
     /// polymer_length/(S·h) (µm⁻²), 0 without a piston.
     pub density: f64,
-    /// σ_top (Pa).
+    /// σ_top of the last step (Pa).
     pub lid_stress: f64,
-    /// σ_bottom (Pa).
+    /// σ_bottom of the last step (Pa).
     pub bottom_stress: f64,
     /// Γ(t) = Σ Γ(ℓ_i) (pN·s/µm), Eq. (4).
     pub drag: f64,
@@ -50,6 +51,26 @@ pub struct Observables {
     pub nucleators_bound: u64,
     /// Bound nucleators with a daughter (AA).
     pub nucleators_branched: u64,
+    /// Mean σ_top over the steps since the last sample (Pa): the load the network felt.
+    pub lid_stress_mean: f64,
+    /// Mean σ_bottom over the steps since the last sample (Pa).
+    pub bottom_stress_mean: f64,
+    /// Steric pairs that passed through each other since the last sample
+    /// ([`super::crossings`]).
+    pub crossings: u64,
+}
+
+/// Sums over the steps since the last sample, for the interval columns of `timeseries.csv`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct SampleWindow {
+    /// Steps summed.
+    pub steps: u64,
+    /// Σ σ_top (Pa).
+    pub lid_stress: f64,
+    /// Σ σ_bottom (Pa).
+    pub bottom_stress: f64,
+    /// Crossings.
+    pub crossings: u64,
 }
 
 /// Health and cost counters over the whole run (reported in `summary.json`).
@@ -91,6 +112,9 @@ pub struct Counters {
     pub nucleator_updates: u64,
     /// Steps at which the AFM moved the lid (0 without `[lid]`).
     pub lid_updates: u64,
+    /// Steric pairs that passed through each other within a step ([`super::crossings`]).
+    #[serde(default)]
+    pub crossings: u64,
 }
 
 /// What one step measured.
@@ -114,6 +138,8 @@ pub struct Simulation {
     mechanics: Mechanics,
     contacts: ContactSearch,
     couplings: Vec<Coupling>,
+    /// The steric contacts of the step's search lead `couplings`: this many.
+    steric_contacts: usize,
     /// Per coupling of the step, where its solve starts (`solver.warm_start`).
     warm: Vec<[f64; 3]>,
     /// Scratch of the warm start's lookup.
@@ -131,6 +157,11 @@ pub struct Simulation {
     constraints: ConstraintWorkspace,
     pool: Option<rayon::ThreadPool>,
     last: StepReport,
+    window: SampleWindow,
+    /// Scratch of the crossing count.
+    crossings: Crossings,
+    /// Scratch of the force-controlled lid.
+    lid_scratch: Vec<f64>,
     counters: Counters,
 }
 
@@ -169,12 +200,9 @@ impl Simulation {
         let steric = scene.steric.as_ref().map(|st| StericConstants {
             stiffness: st.stiffness,
             contact: 2.0 * scene.filament.radius,
-            // contacts that form within a step join only through re-solves
-            margin: if scene.solver.contact_iterations > 1 {
-                steric_margin(&scene)
-            } else {
-                0.0
-            },
+            // contacts that form within a step join through re-solves, and every pair within
+            // reach is checked for crossings
+            margin: steric_margin(&scene),
         });
         let branches = scene.nucleators.as_ref().map(|n| BranchConstants {
             link_stiffness: n.link_stiffness,
@@ -184,8 +212,10 @@ impl Simulation {
         let lid = match (&scene.lid, &scene.piston) {
             (Some(l), Some(p)) => Some(LidControl {
                 target_stress: l.stress,
+                mode: l.control,
                 attenuation: l.attenuation,
                 max_step: l.max_step,
+                drag: l.drag,
                 floor: p.initial_height,
                 area: p.area(),
                 stiffness: p.confine_stiffness,
@@ -212,6 +242,7 @@ impl Simulation {
             mechanics: Mechanics::default(),
             contacts: ContactSearch::default(),
             couplings: Vec::new(),
+            steric_contacts: 0,
             warm: Vec::new(),
             warm_index: Vec::new(),
             candidates: Vec::new(),
@@ -224,6 +255,9 @@ impl Simulation {
             constraints: ConstraintWorkspace::default(),
             pool,
             last: StepReport::default(),
+            window: SampleWindow::default(),
+            crossings: Crossings::default(),
+            lid_scratch: Vec::new(),
             counters: Counters::default(),
         };
         sim.last = sim.measure_walls();
@@ -231,17 +265,20 @@ impl Simulation {
     }
 
     /// Continues from a checkpoint: the world plus the state outside it that decides future
-    /// outputs (the counters of `summary.json` and the wall stresses of the last step, which
-    /// were measured before the lid moved and so cannot be recomputed).
+    /// outputs (the counters of `summary.json`, the wall stresses of the last step, which
+    /// were measured before the lid moved and so cannot be recomputed, and the sums of the
+    /// sample interval under way).
     pub fn from_state(
         scene: Scene,
         world: World,
         counters: Counters,
         last: StepReport,
+        window: SampleWindow,
     ) -> Simulation {
         let mut sim = Self::from_world(scene, world);
         sim.counters = counters;
         sim.last = last;
+        sim.window = window;
         sim
     }
 
@@ -263,6 +300,16 @@ impl Simulation {
     /// What the last step measured.
     pub fn last_report(&self) -> StepReport {
         self.last
+    }
+
+    /// The sums of the sample interval under way.
+    pub fn sample_window(&self) -> SampleWindow {
+        self.window
+    }
+
+    /// Starts a new sample interval (after its row of `timeseries.csv` is written).
+    pub fn begin_sample_window(&mut self) {
+        self.window = SampleWindow::default();
     }
 
     /// The constants the next step's mechanics will use (the walls at the current lid height),
@@ -297,27 +344,46 @@ impl Simulation {
         }
         let outcome = self.mechanics();
         self.check_health(&outcome)?;
+        self.count_crossings();
         self.grow();
-        // the AFM measures after growth, so the lid follows what the plus ends just added and
-        // a tip pushing it feels σ0·S, not σ0·S + α·K·v·dt (see engine::lid)
+        // the lid measures after growth, so it follows what the plus ends just added and a
+        // tip pushing it feels σ0·S, not σ0·S + α·K·v·dt (see engine::lid)
         let report = self.measure_walls();
         self.last = report;
-        if let (Some(lid), Some(h)) = (&self.lid, self.world.lid_height) {
-            let next = lid.next_height(h, report.lid_stress);
-            let raw = h
-                + (report.lid_stress - lid.target_stress) * lid.area
-                    / (lid.attenuation * lid.stiffness);
-            if (raw - h).abs() > lid.max_step {
-                self.counters.lid_clipped_steps += 1;
-            }
-            if next == lid.floor {
-                self.counters.lid_floor_steps += 1;
-            }
-            self.world.lid_height = Some(next);
+        self.window.steps += 1;
+        self.window.lid_stress += report.lid_stress;
+        self.window.bottom_stress += report.bottom_stress;
+        if let (Some(lid), Some(h)) = (self.lid, self.world.lid_height) {
+            let m = match lid.mode {
+                LidMode::Afm => lid.afm_move(h, report.lid_stress),
+                LidMode::Force => lid.force_move(
+                    h,
+                    self.scene.run.dt,
+                    self.world.positions.iter().map(|x| x.z),
+                    &mut self.lid_scratch,
+                ),
+            };
+            self.counters.lid_clipped_steps += m.clipped as u64;
+            self.counters.lid_floor_steps += m.floored as u64;
+            self.world.lid_height = Some(m.height);
             self.counters.lid_updates += 1;
         }
         self.world.step += 1;
         Ok(report)
+    }
+
+    /// Counts the steric pairs of the step that passed through each other in its mechanics.
+    fn count_crossings(&mut self) {
+        let Some(st) = &self.steric else { return };
+        let n = self.crossings.count(
+            self.mechanics.start_positions(),
+            &self.world,
+            &self.couplings[..self.steric_contacts],
+            &self.candidates,
+            st.contact + st.margin,
+        );
+        self.counters.crossings += n;
+        self.window.crossings += n;
     }
 
     fn mechanics(&mut self) -> MechanicsOutcome {
@@ -339,6 +405,7 @@ impl Simulation {
                 pool,
             );
         }
+        self.steric_contacts = self.couplings.len();
         if let Some(b) = &self.branches {
             branch_couplings(&self.world, b, &mut self.couplings);
         }
@@ -627,6 +694,16 @@ impl Simulation {
             nucleators_free: nuc.0,
             nucleators_bound: nuc.1,
             nucleators_branched: nuc.2,
+            // the row of t = 0 (no step yet) shows the instant
+            lid_stress_mean: match self.window.steps {
+                0 => self.last.lid_stress,
+                n => self.window.lid_stress / n as f64,
+            },
+            bottom_stress_mean: match self.window.steps {
+                0 => self.last.bottom_stress,
+                n => self.window.bottom_stress / n as f64,
+            },
+            crossings: self.window.crossings,
         }
     }
 }

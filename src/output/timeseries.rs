@@ -8,7 +8,7 @@ use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 /// Column names of `timeseries.csv`, in order.
-pub const TIMESERIES_COLUMNS: [&str; 12] = [
+pub const TIMESERIES_COLUMNS: [&str; 15] = [
     "time",
     "height",
     "filaments",
@@ -21,6 +21,9 @@ pub const TIMESERIES_COLUMNS: [&str; 12] = [
     "nucleators_free",
     "nucleators_bound",
     "nucleators_branched",
+    "lid_stress_mean",
+    "bottom_stress_mean",
+    "crossings",
 ];
 
 /// An output file that grows by whole rows; it can be cut back to a recorded length and
@@ -115,7 +118,7 @@ impl TimeseriesWriter {
         let a = &mut self.0;
         writeln!(
             a.out,
-            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             o.time,
             o.height,
             o.filaments,
@@ -127,7 +130,10 @@ impl TimeseriesWriter {
             o.drag,
             o.nucleators_free,
             o.nucleators_bound,
-            o.nucleators_branched
+            o.nucleators_branched,
+            o.lid_stress_mean,
+            o.bottom_stress_mean,
+            o.crossings
         )
         .map_err(|e| RunError::output(&a.path, e))?;
         // flushed per row, so a long run can be followed (`tail -f`) and a killed one keeps

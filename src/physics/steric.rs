@@ -54,9 +54,74 @@ pub fn closest_points(
             t = t0;
         }
     }
-    let c1 = p0 + d1 * s;
-    let c2 = q0 + d2 * t;
-    (s, t, (c1 - c2).norm_squared())
+    (s, t, ((p0 + d1 * s) - (q0 + d2 * t)).norm_squared())
+}
+
+/// The closest points of two segments [p0, p1] and [q0, q1] and the vector between them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Separation {
+    /// Closest-point parameters along each segment, in [0, 1].
+    pub s: f64,
+    pub t: f64,
+    /// From the second segment's closest point to the first's (µm).
+    pub vector: Vector3<f64>,
+}
+
+impl Separation {
+    /// The separation of segments [p0, p1] and [q0, q1].
+    pub fn of(
+        p0: &Vector3<f64>,
+        p1: &Vector3<f64>,
+        q0: &Vector3<f64>,
+        q1: &Vector3<f64>,
+    ) -> Separation {
+        let (s, t, _) = closest_points(p0, p1, q0, q1);
+        Separation {
+            s,
+            t,
+            vector: (p0 + (p1 - p0) * s) - (q0 + (q1 - q0) * t),
+        }
+    }
+
+    /// Both closest points lie strictly inside their segments: the separation is then along
+    /// the common normal of the two lines, and its direction tells on which side of each
+    /// other the segments lie.
+    pub fn interior(&self) -> bool {
+        self.s > 0.0 && self.s < 1.0 && self.t > 0.0 && self.t < 1.0
+    }
+
+    /// The reference of a pair's side: the unit separation when [`Separation::interior`],
+    /// else zero (a closest point at a segment end has no side: a segment can pass around
+    /// another's end without crossing it).
+    pub fn side(&self) -> Vector3<f64> {
+        let d = self.vector.norm();
+        if self.interior() && d > 0.0 {
+            self.vector / d
+        } else {
+            Vector3::zeros()
+        }
+    }
+
+    /// The segments passed through each other since the separation whose [`Separation::side`]
+    /// is `side`: both closest points are inside their segments and the separation now points
+    /// against the reference.
+    pub fn crossed(&self, side: &Vector3<f64>) -> bool {
+        self.interior() && self.vector.dot(side) < 0.0
+    }
+
+    /// Distance (µm), negative when the segments [`Separation::crossed`] relative to `side`,
+    /// and the unit normal that keeps that side (along `side` after a crossing).
+    pub fn signed(&self, side: &Vector3<f64>) -> (f64, Vector3<f64>) {
+        let d = self.vector.norm();
+        if d == 0.0 {
+            return (0.0, *side);
+        }
+        if self.crossed(side) {
+            (-d, -self.vector / d)
+        } else {
+            (d, self.vector / d)
+        }
+    }
 }
 
 /// Steric energy of two segments (pN·µm) for contact distance `contact` = 2r and stiffness `k`.

@@ -204,25 +204,43 @@ impl Piston {
     }
 }
 
-/// `[lid]`: the numerical AFM holding a constant stress. Absent = the lid stays at
+/// `[lid]`: the lid holding a constant stress σ0 on the network. Absent = the lid stays at
 /// `piston.initial_height`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Lid {
     /// Target stress σ0 (Pa); 0 = free growth.
     pub stress: f64,
-    /// α in δz = (σ_top − σ0)·S/(α·K_confine).
+    /// How the lid moves: the supplement's AFM law or a force-loaded rigid body.
+    pub control: LidMode,
+    /// `afm`: α in δz = (σ_top − σ0)·S/(α·K_confine).
     pub attenuation: f64,
-    /// Cap on the lid move per step, δz_max (µm).
+    /// `afm`: cap on the lid move per step, δz_max (µm).
     pub max_step: f64,
+    /// `force`: the lid's drag coefficient ζ (pN·s/µm) in ζ·dz/dt = F_network − σ0·S.
+    pub drag: f64,
+}
+
+/// `lid.control`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LidMode {
+    /// The numerical AFM of the supplement: an integral controller on the measured σ_top,
+    /// clipped at `lid.max_step` (engine::lid).
+    Afm,
+    /// A rigid lid loaded by σ0·S with drag `lid.drag`, its position solved implicitly
+    /// against the network's wall forces each step, without a clip (engine::lid).
+    Force,
 }
 
 impl Default for Lid {
     fn default() -> Self {
         Lid {
             stress: 636.6,
+            control: LidMode::Afm,
             attenuation: 1.0,
             max_step: 0.002,
+            drag: 0.01,
         }
     }
 }

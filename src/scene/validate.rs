@@ -146,6 +146,24 @@ fn check_table(
                     }
                 }
             }
+            (_, toml::Value::String(got))
+                if choices(&key).is_some_and(|c| !c.contains(&got.as_str())) =>
+            {
+                return Err(SceneError::Invalid {
+                    file: file.into(),
+                    key: key.clone(),
+                    value: short(v),
+                    allowed: format!(
+                        "must be one of {}",
+                        choices(&key)
+                            .unwrap_or_default()
+                            .iter()
+                            .map(|c| format!("\"{c}\""))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                });
+            }
             _ if !compatible(expected, v, &key) => {
                 let want = match expected {
                     toml::Value::Array(a) if matches!(a.first(), Some(toml::Value::Table(_))) => {
@@ -165,6 +183,14 @@ fn check_table(
         }
     }
     Ok(())
+}
+
+/// The values a key with a fixed set of names accepts.
+fn choices(key: &str) -> Option<&'static [&'static str]> {
+    match key {
+        "lid.control" => Some(&["afm", "force"]),
+        _ => None,
+    }
 }
 
 fn short(v: &toml::Value) -> String {
@@ -353,6 +379,7 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
         c.range("lid.stress", l.stress, 0.0, true, 1e7, false, "Pa")?;
         c.range("lid.attenuation", l.attenuation, 0.0, false, 1e6, false, "")?;
         c.range("lid.max_step", l.max_step, 0.0, false, 1e3, false, "µm")?;
+        c.range("lid.drag", l.drag, 0.0, true, 1e6, false, "pN·s/µm")?;
     }
 
     let f = &mut s.filament;

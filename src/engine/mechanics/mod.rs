@@ -341,6 +341,11 @@ impl Mechanics {
         }
     }
 
+    /// The positions at the start of the last step (valid after [`Mechanics::prepare`]).
+    pub fn start_positions(&self) -> &[Vector3<f64>] {
+        &self.start
+    }
+
     /// The vertices clamped in place this step (valid after [`Mechanics::prepare`]).
     pub fn pinned(&self) -> &[bool] {
         &self.pinned
@@ -537,7 +542,7 @@ impl Mechanics {
             let misses = |cp: &Coupling| {
                 cp.unilateral && cp.relinearized < MAX_RELINEARIZATIONS && {
                     let predicted = cp.residual_after(dx) + cp.contact;
-                    let d = cp.true_distance(positions);
+                    let d = cp.signed_distance(positions);
                     (d - predicted).abs() > CONTACT_TOLERANCE * cp.contact
                 }
             };
@@ -553,10 +558,11 @@ impl Mechanics {
                     }
                 }
             }
-            // a candidate that started touching joins, linearised about the end of the step;
-            // no point of a segment moved further than its farther end, so two segments are
-            // still at least distance − (that of one) − (that of the other) apart, and most
-            // candidates need no distance computed
+            // a candidate that started touching, or passed through its partner, joins,
+            // linearised about the end of the step on the side it started on; no point of a
+            // segment moved further than its farther end, so two segments are still at least
+            // distance − (that of one) − (that of the other) apart, and most candidates need
+            // no distance computed
             let moved = &self.moved;
             let reach = |v: u32| moved[v as usize].max(moved[v as usize + 1]);
             for (cand, joined) in candidates.list.iter().zip(&mut self.joined) {
@@ -564,11 +570,12 @@ impl Mechanics {
                 if *joined || cand.distance - reach(a) - reach(b) >= candidates.contact {
                     continue;
                 }
-                if cand.true_distance(positions) < candidates.contact {
+                let side = cand.separation(&self.start).side();
+                if cand.separation(positions).signed(&side).0 < candidates.contact {
                     changed = true;
                     if !last {
                         *joined = true;
-                        let mut cp = cand.contact(candidates.stiffness, candidates.contact);
+                        let mut cp = cand.contact(candidates.stiffness, candidates.contact, side);
                         cp.relinearize_steric(positions, &self.dx, &self.pinned);
                         couplings.push(cp);
                     }
