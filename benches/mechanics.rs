@@ -1,4 +1,4 @@
-//! The linear solve of one step alone, `engine::mechanics::Mechanics::solve`, on DESIGN.md's
+//! The linear solve of one step alone, `engine::mechanics::Mechanics::solve`, on BENCHMARKS.md's
 //! bench scene (`scenes/bench_N{250,1000,4000}.toml`: N static 0.3 µm filaments of 11 vertices
 //! in the R = 0.5 µm, 1 µm high piston), for N = 250, 1000 and 4000, single thread, with two
 //! solver settings:

@@ -4,9 +4,9 @@
 //!   it (γ_v/dt·I + bending + axial penalty), for n = 11 (0.3 µm) and n = 34 (≈1 µm) vertices:
 //!   assembly, Cholesky factorisation, the two triangular solves, and factor + solve.
 //! - `cg/*`: `solver::cg::solve` on a representative steric-coupled system: the filament blocks
-//!   of DESIGN.md's bench scene (N = 250, 1000) plus a Hookean contact K_steric·(wᵀu)²/2 along
+//!   of BENCHMARKS.md's bench scene (N = 250, 1000) plus a Hookean contact K_steric·(wᵀu)²/2 along
 //!   the common normal of every pair of segments of different filaments closer than 2r, spread
-//!   on the four vertices by the closest-point weights (the form DESIGN.md describes). The
+//!   on the four vertices by the closest-point weights (the form docs/method.md §9.1 describes). The
 //!   preconditioner is block-Jacobi (an exact banded Cholesky solve per filament block, contacts
 //!   within a filament included); point-Jacobi is tried too and timed only if it converges. Right-hand side: Brownian
 //!   forces. Tolerance and iteration cap are the scene defaults (`[solver]`).

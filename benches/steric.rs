@@ -1,4 +1,4 @@
-//! The steric hot path on its own, on DESIGN.md's bench scene (N static 0.3 µm filaments of 11
+//! The steric hot path on its own, on BENCHMARKS.md's bench scene (N static 0.3 µm filaments of 11
 //! vertices in the R = 0.5 µm, 1 µm high piston) for N = 1000, 4000 and 8000:
 //!
 //! - `steric/contacts/N`: `ContactSearch::steric_couplings`: segment midpoints, grid build,

@@ -1,5 +1,5 @@
 //! Cost of a time step against the number of filaments N, thread count and peak memory, on
-//! DESIGN.md's bench scene (`scenes/bench_N1000.toml` with `filament.initial_count = N`).
+//! BENCHMARKS.md's bench scene (`scenes/bench_N1000.toml` with `filament.initial_count = N`).
 //!
 //! ```sh
 //! cargo build --release

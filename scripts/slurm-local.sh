@@ -9,7 +9,7 @@
 # munge) and root (slurmd starts jobs as their user). Nothing is installed and nothing outside
 # DIR is written: munged gets its own key and socket in DIR, the daemons their own ports
 # (ACTINET_SLURM_PORT, default 16817, and the next one) on 127.0.0.1. The configuration is the
-# one of ../shared/STYLE.md for a machine without systemd or cgroups: proctrack/linuxproc,
+# project's choice for a machine without systemd or cgroups: proctrack/linuxproc,
 # task/none, no accounting.
 set -euo pipefail
 export PATH="$PATH:/usr/sbin:/sbin"

@@ -1,4 +1,4 @@
-//! The `actinet` command line: `run`, `resume` and `check` (see `../shared/SCENE.md` and the README).
+//! The `actinet` command line: `run`, `resume` and `check` (see `docs/scene.md` and the README).
 
 use actinet::run::{report_line, resume, run, ResumeOptions, RunOptions};
 use actinet::scene::Scene;

@@ -1,4 +1,4 @@
-//! `actinet run`: a scene from t = 0 to `run.duration`, writing the files of SCENE.md, with
+//! `actinet run`: a scene from t = 0 to `run.duration`, writing the files of docs/scene.md, with
 //! optional checkpoints that `actinet resume` continues from ([`crate::checkpoint`]).
 
 use crate::checkpoint::{self, RunState};

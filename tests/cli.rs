@@ -1,4 +1,4 @@
-//! The command line of SCENE.md, through the built binary: `actinet run` writes every file
+//! The command line of docs/scene.md, through the built binary: `actinet run` writes every file
 //! with every column, `--set` is applied, bad input fails with one line naming the key,
 //! `actinet check` prints the resolved scene, an existing run is not overwritten without
 //! `--force`, and nothing is drawn on a stderr that is not a terminal.
@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 const BIN: &str = env!("CARGO_BIN_EXE_actinet");
 
-/// The columns SCENE.md requires in timeseries.csv (any order, more allowed).
+/// The columns docs/scene.md requires in timeseries.csv (any order, more allowed).
 const SCENE_MD_COLUMNS: [&str; 12] = [
     "time",
     "height",
@@ -157,7 +157,7 @@ fn run_writes_every_file_of_scene_md() {
         assert!(out_dir.join(f).is_file(), "{f} not written");
     }
 
-    // timeseries.csv: every column of SCENE.md, one row per sample, t = 0 to duration
+    // timeseries.csv: every column of docs/scene.md, one row per sample, t = 0 to duration
     let (header, rows) = csv(&out_dir.join("timeseries.csv"));
     for c in SCENE_MD_COLUMNS {
         assert!(

@@ -1,4 +1,4 @@
-//! Reproducibility contract (SCENE.md, STYLE.md "Bitwise float reproducibility"): a run is a
+//! Reproducibility contract (docs/scene.md, docs/method.md §7): a run is a
 //! pure function of its resolved scene and seed.
 //!
 //! * the same scene and seed twice give byte-identical files (summary.json up to its wall-time

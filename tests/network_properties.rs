@@ -1,4 +1,4 @@
-//! Property tests of the network's force kernels (REFERENCE.md §2f): steric contacts between
+//! Property tests of the network's force kernels (docs/model.md §4f): steric contacts between
 //! segments and the angular spring of branch junctions.
 //!
 //! * steric forces are −∇ of the steric energy (central finite differences), away from the

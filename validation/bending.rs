@@ -1,4 +1,4 @@
-//! Thermal bending fluctuations of free filaments, REFERENCE.md §2c, and the implicit-Euler
+//! Thermal bending fluctuations of free filaments, docs/model.md §4c, and the implicit-Euler
 //! attenuation of §3.3.
 //!
 //! Estimator (§2c): for a snapshot of a chain of N segments of length b, take the end-to-end
@@ -17,7 +17,7 @@
 //! y → a_n (θ_i = (y_{i+1} − y_i)/b). At dt = 0 this reproduces kT/(κ q_eff²) (asserted to 1e-9).
 
 use crate::common::{mean_se, run, sim};
-// the mode estimator of REFERENCE.md §2c, shared with the speed–accuracy study
+// the mode estimator of docs/model.md §4c, shared with the speed–accuracy study
 use actinet::accuracy::thermal::{add_mode_squares, dct_table};
 use actinet::engine::Simulation;
 use nalgebra::{DMatrix, DVector};

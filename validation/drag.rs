@@ -1,4 +1,4 @@
-//! Free-filament drag and diffusion, REFERENCE.md §2b.
+//! Free-filament drag and diffusion, docs/model.md §4b.
 //!
 //! Free filaments (no piston), kT = 0.0042 pN·µm, η = 0.1 pN·s/µm², r = 5 nm, κ = 0.04 pN·µm²,
 //! growth off. Each vertex has drag γ_v = Γ(L)/N_v with Γ = 3πηL/(ln(L/2r) + 0.312).

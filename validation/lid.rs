@@ -1,4 +1,4 @@
-//! The numerical AFM (integral lid controller), REFERENCE.md §2e.
+//! The numerical AFM (integral lid controller), docs/model.md §4e.
 //!
 //! Bed: N anchored, straight, vertical, non-growing filaments (growth_speed = v_dep = 0) with
 //! their tips at the same height z_t inside the lid, kT = 0. Clamped and inextensible, the tips

@@ -1,5 +1,5 @@
 //! Validation suites: each test checks the simulator against a closed form of
-//! `REFERENCE.md` (section named in the module docs), with fixed seeds and a tolerance
+//! `docs/model.md` (section named in the module docs), with fixed seeds and a tolerance
 //! derived from the stated confidence.
 //!
 //! Run with `cargo test --release --test validation`.

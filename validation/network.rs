@@ -1,4 +1,4 @@
-//! Branched-network bookkeeping and invariants (REFERENCE.md §2g), the stress independence of
+//! Branched-network bookkeeping and invariants (docs/model.md §4g), the stress independence of
 //! the polymer flux with an infinite stall force (the seed paper's Fig. S8) and the steric
 //! overlaps of a network at 1273 Pa.
 //!
@@ -12,7 +12,7 @@
 //! The tests that use the shared runs are ignored in debug builds (minutes of network steps):
 //! run them with `cargo test --release`.
 //!
-//! Tags as in REFERENCE.md: [exact] holds to rounding; [stat] is tested at the stated
+//! Tags as in docs/model.md: [exact] holds to rounding; [stat] is tested at the stated
 //! confidence; [seed] is a deterministic statement about this fixed seed, with the reason it
 //! should hold for any seed.
 
@@ -391,7 +391,7 @@ fn quantile(sorted: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
-/// Steric overlaps 2r − d of all non-bonded segment pairs (REFERENCE.md §2f), at the end of
+/// Steric overlaps 2r − d of all non-bonded segment pairs (docs/model.md §4f), at the end of
 /// every step of the 1273 Pa run, found by an exact all-pairs sweep independent of the
 /// engine's contact grid. A contact carrying f overlaps by f/K; full overlap (d = 0) is the
 /// barrier 2r·K = 50 pN, beyond which filaments pass through each other.

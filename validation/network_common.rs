@@ -1,6 +1,6 @@
 //! Shared network runs of the network suites (`network.rs`): a small piston (R = 0.2 µm,
 //! S = 0.1257 µm², kS = 80 s⁻¹) with every other parameter at its reference value
-//! (REFERENCE.md §1, infinite stall force), at two stresses with the same seed.
+//! (docs/model.md §3, infinite stall force), at two stresses with the same seed.
 //!
 //! A network step costs tens of µs per vertex, so each run is made once per test binary
 //! (`OnceLock`) and everything the suites assert is recorded along the way: per-step growth

@@ -1,4 +1,4 @@
-//! Brownian-ratchet growth against load, REFERENCE.md §2a (tests 1–3), with the lid-controller
+//! Brownian-ratchet growth against load, docs/model.md §4a (tests 1–3), with the lid-controller
 //! bias of §2e (identity 1).
 //!
 //! Every test here is deterministic (kT = 0): the filaments are anchored (vertices 0 and 1

@@ -1,4 +1,4 @@
-//! REFERENCE.md §2f **[exact]**, kT = 0: two perpendicular crossing filaments pressed together
+//! docs/model.md §4f **[exact]**, kT = 0: two perpendicular crossing filaments pressed together
 //! by a known force F, one held, settle at the centreline distance d* = 2r − F/K.
 //!
 //! The arrangement, built only from the engine's own parts:
@@ -24,7 +24,7 @@
 //! force 1.2·F, lid force F), and the system relaxes to d* with the lid rising 0.2·F/K. The load
 //! path is the contact (K) in series with the two lid contacts (2·K_c): K_path = 4878 pN/µm,
 //! so `lid.attenuation` α = 0.05 gives the controller gain g = K_path/(α·K_c) = 0.98, near
-//! deadbeat (REFERENCE.md §2e).
+//! deadbeat (docs/model.md §4e).
 //!
 //! Tolerance |d − d*| ≤ 1e-3·F/K (the REFERENCE's), after 400 steps; the last 50 steps must
 //! agree to 1e-9 µm (converged, not passing through d* by chance).

@@ -1,4 +1,4 @@
-//! A small branched network (REFERENCE.md §1 parameters, infinite stall force) at two
+//! A small branched network (docs/model.md §3 parameters, infinite stall force) at two
 //! stresses, against a converged reference run (smallest dt, finest segmentation, tight
 //! solver): lid velocity and density over the second half of the run.
 

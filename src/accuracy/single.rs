@@ -1,4 +1,4 @@
-//! Single clamped filament against the lid (REFERENCE.md §2a, §2e): the AFM lid held at a load
+//! Single clamped filament against the lid (docs/model.md §4a, §4e): the AFM lid held at a load
 //! (deterministic and thermal) and the fixed stiff wall with thermal noise.
 //!
 //! Shared parameters: v0 = 1 µm/s, v_dep = 0.1 µm/s, f0 = 1.68 pN, K_c = 1000 pN/µm, R = 0.5 µm,

@@ -1,4 +1,4 @@
-//! Free thermal filaments (REFERENCE.md §2b, §2c): centre-of-mass diffusion against kT/Γ(L),
+//! Free thermal filaments (docs/model.md §4b, §4c): centre-of-mass diffusion against kT/Γ(L),
 //! and the variance of a bending mode against the continuum kT/(κ·q²).
 //!
 //! kT = 0.0042 pN·µm, η = 0.1 pN·s/µm², r = 5 nm, κ = 0.04 pN·µm², growth off, no piston.
@@ -130,7 +130,7 @@ pub const DRAG: Family = Family {
 };
 
 /// DCT-II weights cos(nπ(i+½)/N)·b·√(2/L) of the segment angles of a chain of `nseg`
-/// segments of total length `l`, for n = 0..=nmax (REFERENCE.md §2c estimator).
+/// segments of total length `l`, for n = 0..=nmax (docs/model.md §4c estimator).
 pub fn dct_table(nseg: usize, nmax: usize, l: f64) -> Vec<Vec<f64>> {
     let b = l / nseg as f64;
     (0..=nmax)

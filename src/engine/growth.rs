@@ -13,11 +13,11 @@ use nalgebra::Vector3;
 pub const MIN_LENGTH: f64 = 1e-3;
 
 /// Ratchet step a (µm): the length one monomer adds in the growth model, "half a G-actin"
-/// (REFERENCE.md §1: f0 = kT/a = 1.68 pN at kT = 0.0042 pN·µm).
+/// (docs/model.md §3: f0 = kT/a = 1.68 pN at kT = 0.0042 pN·µm).
 pub const RATCHET_STEP: f64 = 0.0025;
 
 /// Memory τ (s) of the load the growth law sees: the time a/v0 a free plus end takes to add
-/// one monomer ([`RATCHET_STEP`]; 2.5 ms at v0 = 1 µm/s, 1/k₊ of REFERENCE.md §2a). 0 (the
+/// one monomer ([`RATCHET_STEP`]; 2.5 ms at v0 = 1 µm/s, 1/k₊ of docs/model.md §4a). 0 (the
 /// instantaneous load) when kT = 0 (nothing to average), f0 = ∞ (the law ignores the load)
 /// or v0 = 0.
 ///

@@ -633,7 +633,7 @@ impl Simulation {
 
 /// Steric search margin beyond 2r (µm): three standard deviations of the one-step relative
 /// displacement, along their contact normal, of the ends of two ℓ_m filaments, so that contacts
-/// forming within a step are seen (REFERENCE.md §3.3).
+/// forming within a step are seen (docs/method.md §8.3).
 ///
 /// An end of a free filament moves by its rigid-body translation (variance 2kT·dt/Γ(ℓ_m) per
 /// coordinate, (7.4 nm)² at the reference values) plus its rotation about the centre (variance

@@ -1,4 +1,4 @@
-//! Limits of the time step for the declared stiffnesses (REFERENCE.md §3.2), used by
+//! Limits of the time step for the declared stiffnesses (docs/method.md §8.2), used by
 //! `actinet check` and recorded in `summary.json`. Terms inside the implicit solve (bending,
 //! walls, steric, axial) are stable at any dt but lose accuracy when λ·dt ≫ 1; the growth–force
 //! feedback is explicit and has a hard bound.

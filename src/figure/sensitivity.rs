@@ -5,7 +5,7 @@
 //! The lid measures σ_top from the penetration of the filaments into its confinement
 //! potential (stiffness K_confine, pN/µm) and moves by δz = (σ_top − σ0)·S/(α·K_confine) per
 //! step: an integral controller of gain g = K_path/(α·K_confine) (K_path: stiffness of the
-//! network under the lid), stable only for g < 2 (`../shared/DESIGN.md`). A soft K_confine or
+//! network under the lid), stable only for g < 2 (docs/model.md §4e). A soft K_confine or
 //! a small α raises g, so some grid values may oscillate (bounded by `lid.max_step`) or stop
 //! on a numerical-health error: the sweep records such a run as failed, and the figures draw
 //! what it wrote before failing and name it in the legend and the caption.

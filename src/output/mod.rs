@@ -1,4 +1,4 @@
-//! The files a run writes (SCENE.md): `scene.toml`, `timeseries.csv`, `positions.csv`,
+//! The files a run writes (docs/scene.md): `scene.toml`, `timeseries.csv`, `positions.csv`,
 //! `layers.csv`, `summary.json`. Floats are written in Rust's shortest round-trip form, so the files are
 //! exact and diffable.
 

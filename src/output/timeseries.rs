@@ -150,7 +150,7 @@ impl TimeseriesWriter {
 pub struct PositionsWriter(Appender);
 
 impl PositionsWriter {
-    /// Creates the file and writes the header `time,filament,vertex,x,y,z,birth_time` (SCENE.md's
+    /// Creates the file and writes the header `time,filament,vertex,x,y,z,birth_time` (docs/scene.md's
     /// columns, then the filament's creation time in s, added for `actinet export`).
     pub fn create(dir: &Path) -> Result<Self, RunError> {
         Appender::create(

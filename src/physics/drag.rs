@@ -26,7 +26,7 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
-    /// REFERENCE.md §2b table (η = 0.1, r = 0.005).
+    /// docs/model.md §4b table (η = 0.1, r = 0.005).
     #[test]
     fn matches_the_reference_table() {
         for (l, g) in [

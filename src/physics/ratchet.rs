@@ -19,7 +19,7 @@ pub fn stall_force(v0: f64, v_dep: f64, f0: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// REFERENCE.md §2a numbers, f0 = 1.68 pN.
+    /// docs/model.md §4a numbers, f0 = 1.68 pN.
     #[test]
     fn reference_values() {
         for (f, v) in [

@@ -1,4 +1,4 @@
-//! The scene file: every key of `../shared/SCENE.md` (and the project's additions), with units,
+//! The scene file: every key of `docs/scene.md`, with units,
 //! defaults, parsing and validation.
 //!
 //! Units are fixed: µm, s, pN (so stress in Pa = pN/µm², stiffness in pN/µm, rigidity in
@@ -130,7 +130,7 @@ impl Default for Medium {
     }
 }
 
-/// `[solver]`: settings of the implicit step (project extension of SCENE.md).
+/// `[solver]`: settings of the implicit step (project additions; docs/scene.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolverParams {
