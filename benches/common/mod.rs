@@ -2,8 +2,9 @@
 //!
 //! `scenes/bench_N{250,1000,4000}.toml` are loaded as shipped; other counts load
 //! `scenes/bench_N1000.toml` with `filament.initial_count` overridden. The scenes declare
-//! `[steric]` (the C++ engine's bench figures of docs/method.md §9.2 have it on). Set `ACTINET_BENCH_STERIC=off` to strip the section
-//! (the comparable C++ row is then "steric off").
+//! `[steric]` (the C++ engine's bench figures of docs/method.md §9.2 have it on). Set
+//! `ACTINET_BENCH_STERIC=off` to strip the section (the comparable C++ row is then "steric
+//! off").
 
 #![allow(dead_code)]
 
