@@ -6,7 +6,7 @@
 //! - `cg/*`: `solver::cg::solve` on a representative steric-coupled system: the filament blocks
 //!   of BENCHMARKS.md's bench scene (N = 250, 1000) plus a Hookean contact K_steric·(wᵀu)²/2 along
 //!   the common normal of every pair of segments of different filaments closer than 2r, spread
-//!   on the four vertices by the closest-point weights (the form docs/method.md §9.1 describes). The
+//!   on the four vertices by the closest-point weights (the form of docs/method.md §9.1). The
 //!   preconditioner is block-Jacobi (an exact banded Cholesky solve per filament block, contacts
 //!   within a filament included); point-Jacobi is tried too and timed only if it converges. Right-hand side: Brownian
 //!   forces. Tolerance and iteration cap are the scene defaults (`[solver]`).

@@ -1,7 +1,8 @@
 //! One full time step (`Simulation::step`) of BENCHMARKS.md's bench scene: N static 0.3 µm
 //! filaments (11 vertices each) in the R = 0.5 µm, 1 µm high piston, for N = 100 … 5000, with
 //! `run.threads` = 1 and 2. Criterion reports elements/s with one element = one vertex-step;
-//! after each N a line gives µs per vertex-step, the figure of the C++ engine's table in docs/method.md §9.2.
+//! after each N a line gives µs per vertex-step, the figure of the C++ engine's table in
+//! docs/method.md §9.2.
 //!
 //! The workload is fixed: the scene is stepped `WARMUP_STEPS` times, that state is kept, and
 //! every `SEGMENT` timed steps the world is put back to it (outside the timing), so every timed

@@ -2,8 +2,8 @@
 //! kT > 0; the contact-convergence case of the speed–accuracy study). A clamped vertical
 //! filament grows into the fixed lid of a closed piston (no `[lid]` section) until it stalls;
 //! the load on its plus end must tend to f_s = f0·ln(v0/v_dep) = 3.868 pN and must not depend
-//! on dt. The C++ engine fails this (16.5 pN at dt = 5e-4 s, 7.2 pN at 1e-4 s, docs/method.md §9.1),
-//! because it switches contacts explicitly from start-of-step positions; here the wall contact
+//! on dt. The C++ engine fails this (16.5 pN at dt = 5e-4 s, 7.2 pN at 1e-4 s;
+//! docs/method.md §9.1), because it switches contacts explicitly from start-of-step positions; here the wall contact
 //! is implicit, chosen from the end-of-step positions, and the growth law uses the load at
 //! those positions averaged over the time of one monomer addition (engine::growth::load_memory;
 //! with the instantaneous load the stall load rose with the resolved tip fluctuations: +0.4% of

@@ -150,8 +150,9 @@ impl TimeseriesWriter {
 pub struct PositionsWriter(Appender);
 
 impl PositionsWriter {
-    /// Creates the file and writes the header `time,filament,vertex,x,y,z,birth_time` (docs/scene.md's
-    /// columns, then the filament's creation time in s, added for `actinet export`).
+    /// Creates the file and writes the header `time,filament,vertex,x,y,z,birth_time`
+    /// (docs/scene.md's columns, then the filament's creation time in s, added for
+    /// `actinet export`).
     pub fn create(dir: &Path) -> Result<Self, RunError> {
         Appender::create(
             dir.join("positions.csv"),
