@@ -1,5 +1,5 @@
 //! Cost of the next steps of a run from its checkpoint, with optional scene overrides, without
-//! touching the run's folder: the way BENCHMARKS.md measures the reference scene at t = 1.5 s.
+//! touching the run's folder: the way BENCHMARKS.md measures the reference network along its run.
 //!
 //! ```sh
 //! actinet run scenes/piston.toml --out ref15 --checkpoint-every 0.25   # stop it after t = 1.5 s
