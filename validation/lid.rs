@@ -229,3 +229,78 @@ fn integral_identity_with_growing_filament() {
         "the filament should have pushed the lid"
     );
 }
+
+/// `lid.control = "force"` on the rigid bed: the lid solves its own backward-Euler step
+/// against the wall force, so the load settles on σ0 without clip or chatter even where the
+/// AFM law is unstable (10 contacts at α = 1, g = 10). From 20 nm inside the tips the error
+/// shrinks each step by (ζ/dt)/(ζ/dt + N·K) (a monotone, non-oscillating decay); after 5
+/// steps σ_top = σ0 to 1e-9 relative, and every step's error keeps its sign.
+#[test]
+fn force_lid_settles_on_the_target_without_chatter() {
+    for n in [1, 3, 10] {
+        let force = n as f64 * K_C * 0.012;
+        let mut s = bed(n, 0.02, force, 1.0, 1e-4);
+        s = sim(&s
+            .scene()
+            .to_resolved_toml()
+            .replace("control = \"afm\"", "control = \"force\""));
+        let target = force / AREA;
+        let e = errors(&mut s, 40, target);
+        assert!(
+            e.iter().all(|x| *x >= -1e-9 * target),
+            "N = {n}: the error changed sign {:?}",
+            &e[..4]
+        );
+        assert!(
+            e[5..].iter().all(|x| x.abs() < 1e-9 * target),
+            "N = {n}: not settled {:?}",
+            &e[..6]
+        );
+        assert_eq!(s.counters().lid_clipped_steps, 0);
+    }
+}
+
+/// `lid.control = "force"` with a filament growing into the lid at kT > 0: after every lid
+/// step F = σ0·S + ζ·Δz/dt, so over any run that never floors the lid
+/// Σ_steps (σ_top − σ0)·S = ζ·(h_end − h_start)/dt exactly (rounding-level), and the mean load
+/// exceeds σ0 by only ζ·v/S.
+#[test]
+fn force_lid_holds_sigma0_plus_its_drag_on_a_growing_filament() {
+    let force = 1.0;
+    let h0 = 0.2;
+    let drag = 0.01;
+    let text = format!(
+        "[run]\nseed = 7\ndt = 5e-4\nsample_interval = 5e-4\n[medium]\nkT = 0.0042\nviscosity = 0.1\n\
+         [piston]\nradius = {RADIUS}\ninitial_height = {h0}\nconfine_stiffness = {K_C}\n\
+         [lid]\nstress = {}\ncontrol = \"force\"\ndrag = {drag}\n\
+         [filament]\nrigidity = 0.04\nmax_length = inf\ngrowth_speed = 1\n\
+         depolymerization_speed = 0.1\ngrowth_force = 1.68\n\
+         [[filaments]]\nminus_end = [0, 0, {}]\ndirection = [0, 0, 1]\nlength = {LENGTH}\n\
+         anchored = true\n",
+        force / AREA,
+        h0 + 0.0025 - LENGTH
+    );
+    let mut s = sim(&text);
+    let target = force / AREA;
+    let (mut sum, mut abs_sum) = (0.0, 0.0);
+    let steps = 2000;
+    for _ in 0..steps {
+        let r = s.step().expect("numerics");
+        sum += r.lid_stress - target;
+        abs_sum += (r.lid_stress - target).abs();
+    }
+    let c = s.counters();
+    assert_eq!((c.lid_clipped_steps, c.lid_floor_steps), (0, 0));
+    let rise = s.world.lid_height.unwrap() - h0;
+    let rhs = drag * rise / 5e-4 / AREA;
+    println!(
+        "Σ(σ − σ0) = {sum:.12} Pa, ζ·Δh/(dt·S) = {rhs:.12} Pa; mean load {:.6} of σ0",
+        1.0 + sum / (steps as f64 * target)
+    );
+    assert!(rise > 0.1, "the filament should have pushed the lid");
+    assert!(
+        (sum - rhs).abs() < 1e-9 * abs_sum.max(1.0),
+        "{sum} vs {rhs}"
+    );
+    assert!((sum / (steps as f64 * target)).abs() < 0.01);
+}

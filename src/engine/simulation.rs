@@ -120,7 +120,8 @@ pub struct Counters {
 /// What one step measured.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct StepReport {
-    /// σ_top at the end-of-step positions (Pa).
+    /// σ_top at the end-of-step positions (Pa): with `lid.control = "afm"` the controller's
+    /// input, measured before the lid moves; with `"force"` the load where the lid settled.
     pub lid_stress: f64,
     /// σ_bottom at the end-of-step positions (Pa).
     pub bottom_stress: f64,
@@ -348,11 +349,7 @@ impl Simulation {
         self.grow();
         // the lid measures after growth, so it follows what the plus ends just added and a
         // tip pushing it feels σ0·S, not σ0·S + α·K·v·dt (see engine::lid)
-        let report = self.measure_walls();
-        self.last = report;
-        self.window.steps += 1;
-        self.window.lid_stress += report.lid_stress;
-        self.window.bottom_stress += report.bottom_stress;
+        let mut report = self.measure_walls();
         if let (Some(lid), Some(h)) = (self.lid, self.world.lid_height) {
             let m = match lid.mode {
                 LidMode::Afm => lid.afm_move(h, report.lid_stress),
@@ -367,7 +364,16 @@ impl Simulation {
             self.counters.lid_floor_steps += m.floored as u64;
             self.world.lid_height = Some(m.height);
             self.counters.lid_updates += 1;
+            // the force lid's load on the network is the wall force where it settled (the AFM
+            // reports what it measured before moving)
+            if lid.mode == LidMode::Force {
+                report = self.measure_walls();
+            }
         }
+        self.last = report;
+        self.window.steps += 1;
+        self.window.lid_stress += report.lid_stress;
+        self.window.bottom_stress += report.bottom_stress;
         self.world.step += 1;
         Ok(report)
     }

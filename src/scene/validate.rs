@@ -379,7 +379,7 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
         c.range("lid.stress", l.stress, 0.0, true, 1e7, false, "Pa")?;
         c.range("lid.attenuation", l.attenuation, 0.0, false, 1e6, false, "")?;
         c.range("lid.max_step", l.max_step, 0.0, false, 1e3, false, "µm")?;
-        c.range("lid.drag", l.drag, 0.0, true, 1e6, false, "pN·s/µm")?;
+        c.range("lid.drag", l.drag, 0.0, false, 1e6, false, "pN·s/µm")?;
     }
 
     let f = &mut s.filament;
