@@ -60,6 +60,20 @@ fn errors(sim: &mut Simulation, steps: usize, target: f64) -> Vec<f64> {
     e
 }
 
+/// One anchored vertical filament growing (thermal, f0 = 1.68 pN) into the lid from 2.5 nm
+/// inside it, the lid at its floor `h0`; `lid` holds the keys of `[lid]`.
+fn growing_filament(h0: f64, lid: &str) -> Simulation {
+    sim(&format!(
+        "[run]\nseed = 7\ndt = 5e-4\nsample_interval = 5e-4\n[medium]\nkT = 0.0042\nviscosity = 0.1\n\
+         [piston]\nradius = {RADIUS}\ninitial_height = {h0}\nconfine_stiffness = {K_C}\n\
+         [lid]\n{lid}[filament]\nrigidity = 0.04\nmax_length = inf\ngrowth_speed = 1\n\
+         depolymerization_speed = 0.1\ngrowth_force = 1.68\n\
+         [[filaments]]\nminus_end = [0, 0, {}]\ndirection = [0, 0, 1]\nlength = {LENGTH}\n\
+         anchored = true\n",
+        h0 + 0.0025 - LENGTH
+    ))
+}
+
 fn tip_heights(sim: &Simulation) -> Vec<f64> {
     sim.world
         .filaments
@@ -192,18 +206,13 @@ fn integral_identity_with_growing_filament() {
     let (alpha, force) = (1.5, 1.0);
     let h0 = 0.2;
     // the tip starts 2.5 nm inside: σ_top > σ0, so the lid rises from its floor at step 0
-    let text = format!(
-        "[run]\nseed = 7\ndt = 5e-4\nsample_interval = 5e-4\n[medium]\nkT = 0.0042\nviscosity = 0.1\n\
-         [piston]\nradius = {RADIUS}\ninitial_height = {h0}\nconfine_stiffness = {K_C}\n\
-         [lid]\nstress = {}\nattenuation = {alpha}\nmax_step = 0.01\n\
-         [filament]\nrigidity = 0.04\nmax_length = inf\ngrowth_speed = 1\n\
-         depolymerization_speed = 0.1\ngrowth_force = 1.68\n\
-         [[filaments]]\nminus_end = [0, 0, {}]\ndirection = [0, 0, 1]\nlength = {LENGTH}\n\
-         anchored = true\n",
-        force / AREA,
-        h0 + 0.0025 - LENGTH
+    let mut s = growing_filament(
+        h0,
+        &format!(
+            "stress = {}\nattenuation = {alpha}\nmax_step = 0.01\n",
+            force / AREA
+        ),
     );
-    let mut s = sim(&text);
     let target = force / AREA;
     let mut sum = 0.0;
     let mut abs_sum = 0.0;
@@ -269,18 +278,13 @@ fn force_lid_holds_sigma0_plus_its_drag_on_a_growing_filament() {
     let force = 1.0;
     let h0 = 0.2;
     let drag = 0.01;
-    let text = format!(
-        "[run]\nseed = 7\ndt = 5e-4\nsample_interval = 5e-4\n[medium]\nkT = 0.0042\nviscosity = 0.1\n\
-         [piston]\nradius = {RADIUS}\ninitial_height = {h0}\nconfine_stiffness = {K_C}\n\
-         [lid]\nstress = {}\ncontrol = \"force\"\ndrag = {drag}\n\
-         [filament]\nrigidity = 0.04\nmax_length = inf\ngrowth_speed = 1\n\
-         depolymerization_speed = 0.1\ngrowth_force = 1.68\n\
-         [[filaments]]\nminus_end = [0, 0, {}]\ndirection = [0, 0, 1]\nlength = {LENGTH}\n\
-         anchored = true\n",
-        force / AREA,
-        h0 + 0.0025 - LENGTH
+    let mut s = growing_filament(
+        h0,
+        &format!(
+            "stress = {}\ncontrol = \"force\"\ndrag = {drag}\n",
+            force / AREA
+        ),
     );
-    let mut s = sim(&text);
     let target = force / AREA;
     let (mut sum, mut abs_sum) = (0.0, 0.0);
     let steps = 2000;
