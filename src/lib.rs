@@ -32,6 +32,7 @@ pub mod scene;
 pub mod solver;
 pub mod spatial;
 pub mod sweep;
+pub mod text;
 
 /// This crate's version, stamped into every output.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -617,3 +617,96 @@ fn an_unstable_run_stops_with_a_clear_error_and_a_failed_summary() {
         "only the t = 0 row was written before the failure"
     );
 }
+
+/// Non-ASCII and non-UTF-8 input (keys, values, files, `--set` arguments, paths) is refused
+/// with exit status 1 and one line naming what to change, never a panic (status 101).
+#[test]
+fn non_ascii_and_non_utf8_input_is_refused_cleanly() {
+    use std::os::unix::ffi::OsStrExt;
+    let tmp = TempDir::new("utf8");
+    let long = tmp.write(
+        "long.toml",
+        &format!("[medium]\nviscosity = \"{}\"\n", "µσ".repeat(50)),
+    );
+    let key = tmp.write("key.toml", "[lid]\n\"strèss\" = 100\n[piston]\n");
+    let bytes = tmp.join("bytes.toml");
+    std::fs::write(&bytes, b"[run]\ndt = 0.001 # \xb5s\n").unwrap();
+    let cases: Vec<(Vec<String>, Vec<&str>)> = vec![
+        (
+            vec![long.display().to_string()],
+            vec![
+                "long.toml",
+                "medium.viscosity = \"µσµσ",
+                "…",
+                "must be a number",
+            ],
+        ),
+        (
+            vec![key.display().to_string()],
+            vec![
+                "key.toml",
+                "lid.\"strèss\" = 100",
+                "did you mean lid.stress?",
+            ],
+        ),
+        (
+            vec![bytes.display().to_string()],
+            vec![
+                "bytes.toml",
+                "byte 0xB5 at line 2, column 14",
+                "save the file as UTF-8",
+            ],
+        ),
+        (
+            vec![
+                piston_toml().display().to_string(),
+                "--set".into(),
+                format!("lid.stress={}", "σ".repeat(80)),
+            ],
+            vec!["lid.stress = \"σσσ", "…", "must be a number"],
+        ),
+        (
+            vec![
+                piston_toml().display().to_string(),
+                "--set".into(),
+                "µ.x=1".into(),
+            ],
+            vec!["--set µ.x=1", "\"µ\" = { x = 1 }: unknown key"],
+        ),
+    ];
+    for (args, wants) in cases {
+        let mut all = vec!["check"];
+        all.extend(args.iter().map(String::as_str));
+        let out = actinet(&all);
+        assert_eq!(out.status.code(), Some(1), "{}", describe(&out));
+        let line = assert_one_line_error(&out, &wants);
+        assert!(line.starts_with("actinet: error: "), "{line}");
+    }
+
+    // a `--set` argument that is not UTF-8 is a usage error of the command line (status 2)
+    let out = Command::new(BIN)
+        .arg("check")
+        .arg(piston_toml())
+        .arg("--set")
+        .arg(std::ffi::OsStr::from_bytes(b"lid.stress=\xff"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("invalid UTF-8"),
+        "{}",
+        describe(&out)
+    );
+    // a scene path that is not UTF-8 is named (lossily) in the error
+    let out = Command::new(BIN)
+        .arg("check")
+        .arg(tmp.0.join(std::ffi::OsStr::from_bytes(b"sc\xe9ne.toml")))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", describe(&out));
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(
+        err.contains("sc\u{fffd}ne.toml: cannot read the scene: No such file"),
+        "{err}"
+    );
+}

@@ -173,19 +173,9 @@ fn overrides_are_validated_like_the_file() {
         ("lid.stress=-1", "lid.stress = -1: must lie in"),
         ("lid.stress=nan", "lid.stress = NaN"),
         ("run.dt=0", "run.dt = 0:"),
-        (
-            "run.dt=abc",
-            "run.dt = \"abc\": must be a number, not a string",
-        ),
         ("run.sample_interval=0.0007", "run.sample_interval = 0.0007"),
         ("run.threads=-1", "`run.threads`"),
         ("run.seed=-3", "run.seed = -3"),
-        ("run.bogus=1", "run.bogus = 1: unknown key"),
-        ("bogus.key=1", "bogus = { key = 1 }: unknown key"),
-        (
-            "output.positions=maybe",
-            "output.positions = \"maybe\": must be a boolean",
-        ),
         ("filament.stall_force=3.87", "give one of the two"),
         ("filament.initial_count=-1", "`filament.initial_count`"),
         (
@@ -193,7 +183,6 @@ fn overrides_are_validated_like_the_file() {
             "nucleators.branch_angle = 180",
         ),
         ("piston.radius=0", "piston.radius = 0:"),
-        ("filaments=3", "filaments = 3"),
     ] {
         let msg = with_sets(&[arg]).expect_err(arg);
         assert!(
@@ -209,6 +198,57 @@ fn overrides_are_validated_like_the_file() {
     // validation sees the scene after all overrides: removing the contradiction fixes it
     let s = with_sets(&["filament.growth_force=2.0", "filament.growth_force=3.0"]).unwrap();
     assert_eq!(s.filament.growth_force, Some(3.0));
+}
+
+#[test]
+fn unknown_keys_and_wrong_types_are_blamed_on_the_override() {
+    for (arg, want) in [
+        (
+            "run.dt=abc",
+            "run.dt = \"abc\": must be a number, not a string",
+        ),
+        (
+            "run.bogus=1",
+            "run.bogus = 1: unknown key; the keys of [run] are:",
+        ),
+        (
+            "lid.stres=100",
+            "lid.stres = 100: unknown key; did you mean lid.stress?",
+        ),
+        (
+            "lid.strèss=100",
+            "lid.\"strèss\" = 100: unknown key; did you mean lid.stress?",
+        ),
+        (
+            "bogus.key=1",
+            "bogus = { key = 1 }: unknown key; the top-level sections are:",
+        ),
+        (
+            "output.positions=maybe",
+            "output.positions = \"maybe\": must be a boolean",
+        ),
+        ("filaments=3", "filaments = 3: must be an array of tables"),
+    ] {
+        let msg = with_sets(&[arg]).expect_err(arg);
+        assert!(
+            msg.starts_with(&format!("--set {arg}: {want}")),
+            "--set {arg}: expected {want:?} after the argument in {msg:?}"
+        );
+        assert!(
+            !msg.contains("base.toml"),
+            "--set {arg}: the file is blamed: {msg}"
+        );
+        assert!(!msg.contains('\n'), "--set {arg}: {msg:?}");
+    }
+    // an override replacing a wrongly typed value of the file fixes it
+    let bad = BASE.replace("stress = 100.0", "stress = \"high\"");
+    let err = Scene::from_toml_str(&bad, "base.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("base.toml: lid.stress = \"high\""), "{err}");
+    let sets = vec!["lid.stress=300".to_string()];
+    let (s, _) = Scene::from_toml_with_overrides(&bad, "base.toml", &sets).unwrap();
+    assert_eq!(s.lid.unwrap().stress, 300.0);
 }
 
 #[test]

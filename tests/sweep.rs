@@ -36,7 +36,7 @@ fn bad_sweep_files_fail_before_anything_runs_naming_file_key_and_value() {
     let cases: [(&str, &[&str]); 8] = [
         (
             "scene = \"scene.toml\"\nseed = 7\nreplicate = 2\n",
-            &["replicate = 2", "unknown key", "replicates"],
+            &["replicate = 2", "unknown key; did you mean replicates?"],
         ),
         (
             "scene = \"scene.toml\"\nseed = 7\nreplicates = 0\n",

@@ -248,14 +248,6 @@ fn lines(drawn: &[Drawn], label: &dyn Fn(f64) -> String, col: &str) -> Vec<Serie
         .collect()
 }
 
-fn short(s: &str, n: usize) -> String {
-    if s.chars().count() <= n {
-        s.to_string()
-    } else {
-        format!("{}…", s.chars().take(n).collect::<String>().trim_end())
-    }
-}
-
 /// A caption line naming each run that has no analysis and why, or nothing.
 fn failures(runs: &[&StudyRun], keys: &[(&str, &str)]) -> String {
     let bad: Vec<String> = runs
@@ -270,7 +262,7 @@ fn failures(runs: &[&StudyRun], keys: &[(&str, &str)]) -> String {
                 "{} ({}): {}",
                 at.join(", "),
                 r.name,
-                short(&r.status(), 110)
+                crate::text::shorten(&r.status(), 110)
             )
         })
         .collect();

@@ -402,9 +402,9 @@ impl Scene {
     /// Reads a scene file, applies overrides and validates.
     pub fn load(path: &Path, overrides: &[String]) -> Result<(Scene, Vec<Warning>), SceneError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+        let text = crate::text::read_text(path).map_err(|reason| SceneError::Io {
             file: file.clone(),
-            reason: e.to_string(),
+            reason,
         })?;
         Self::from_toml_with_overrides(&text, &file, overrides)
     }

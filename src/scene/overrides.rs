@@ -4,7 +4,8 @@
 use crate::error::SceneError;
 
 /// Applies one `KEY=VALUE` override (`lid.stress=1273`, `run.seed=7`, `output.positions=true`).
-/// The value is read as a TOML value; a bare word that is not one is taken as a string.
+/// The value is read as a TOML value; a bare word that is not one is taken as a string. An
+/// unknown key or a value of the wrong type is refused naming the argument.
 pub fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), SceneError> {
     let err = |reason: &str| SceneError::Override {
         arg: arg.to_string(),
@@ -33,8 +34,23 @@ pub fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), SceneErr
             _ => return Err(err(&format!("`{part}` is not a section"))),
         };
     }
-    node.insert(parts[parts.len() - 1].to_string(), value);
-    Ok(())
+    let last = parts[parts.len() - 1];
+    node.insert(last.to_string(), value.clone());
+    // the key and the value's type are checked against the schema on their own, so that an
+    // unknown key or a wrong type is blamed on this argument, not on the scene file
+    let mut alone = toml::Table::from_iter([(last.to_string(), value)]);
+    for part in parts[..parts.len() - 1].iter().rev() {
+        alone = toml::Table::from_iter([(part.to_string(), toml::Value::Table(alone))]);
+    }
+    super::validate::check_keys_and_types(&alone, "").map_err(|e| match e {
+        SceneError::Invalid {
+            key,
+            value,
+            allowed,
+            ..
+        } => err(&format!("{key} = {value}: {allowed}")),
+        other => other,
+    })
 }
 
 fn parse_value(raw: &str) -> Option<toml::Value> {
@@ -73,5 +89,26 @@ mod tests {
         assert!(apply_override(&mut t, "=3").is_err());
         assert!(apply_override(&mut t, "a..b=3").is_err());
         assert!(apply_override(&mut t, "lid.stress=").is_err());
+    }
+
+    #[test]
+    fn blames_unknown_keys_and_wrong_types_on_the_argument() {
+        let mut t = toml::Table::new();
+        let e = apply_override(&mut t, "lid.stres=100")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with(
+                "--set lid.stres=100: lid.stres = 100: unknown key; did you mean lid.stress?"
+            ),
+            "{e}"
+        );
+        let e = apply_override(&mut t, "run.dt=fast")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("--set run.dt=fast: run.dt = \"fast\": must be a number"),
+            "{e}"
+        );
     }
 }

@@ -3,6 +3,7 @@
 //! range and the file.
 
 use super::*;
+use crate::text::{closest, shown_value};
 
 /// A non-fatal remark about a scene (printed by `actinet check`, kept in `summary.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -116,11 +117,16 @@ fn check_table(
             } else {
                 format!("keys of [{prefix}]")
             };
+            let hint = match closest(k, &known) {
+                Some(c) if prefix.is_empty() => format!("did you mean {c}? "),
+                Some(c) => format!("did you mean {prefix}.{c}? "),
+                None => String::new(),
+            };
             return Err(SceneError::Invalid {
                 file: file.into(),
                 key,
-                value: short(v),
-                allowed: format!("unknown key; the {place} are: {}", known.join(", ")),
+                value: shown_value(v),
+                allowed: format!("unknown key; {hint}the {place} are: {}", known.join(", ")),
             });
         };
         match (expected, v) {
@@ -139,7 +145,7 @@ fn check_table(
                             return Err(SceneError::Invalid {
                                 file: file.into(),
                                 key: ikey,
-                                value: short(other),
+                                value: shown_value(other),
                                 allowed: "must be a table ([[filaments]] entry)".into(),
                             })
                         }
@@ -157,7 +163,7 @@ fn check_table(
                 return Err(SceneError::Invalid {
                     file: file.into(),
                     key,
-                    value: short(v),
+                    value: shown_value(v),
                     allowed: format!("must be {want}, not {}", kind(v)),
                 });
             }
@@ -165,15 +171,6 @@ fn check_table(
         }
     }
     Ok(())
-}
-
-fn short(v: &toml::Value) -> String {
-    let s = v.to_string();
-    if s.len() > 60 {
-        format!("{}…", &s[..60])
-    } else {
-        s
-    }
 }
 
 struct Checker<'a> {

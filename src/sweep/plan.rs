@@ -67,7 +67,7 @@ pub fn run_name(params: &[(String, String)], replicate: u64) -> String {
 /// value. `run.threads` is set to 1 unless the sweep sets or sweeps it.
 pub fn plan(spec: &SweepSpec) -> Result<Vec<PlannedRun>, SweepError> {
     let scene_file = spec.scene.display().to_string();
-    let text = std::fs::read_to_string(&spec.scene).map_err(|e| {
+    let text = crate::text::read_text(&spec.scene).map_err(|e| {
         SweepError::File(SceneError::Invalid {
             file: spec.file.clone(),
             key: "scene".into(),

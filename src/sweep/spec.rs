@@ -3,6 +3,7 @@
 
 use super::SweepError;
 use crate::error::SceneError;
+use crate::text::{closest, shown_value};
 use std::path::{Path, PathBuf};
 
 /// Most replicates per grid point (a typo guard, not a physical limit).
@@ -31,9 +32,9 @@ impl SweepSpec {
     /// Reads and checks a sweep file.
     pub fn load(path: &Path) -> Result<SweepSpec, SweepError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SweepError::Io {
+        let text = crate::text::read_text(path).map_err(|reason| SweepError::Io {
             path: file.clone(),
-            reason: e.to_string(),
+            reason,
         })?;
         let base = path.parent().unwrap_or(Path::new(""));
         Self::from_toml_str(&text, &file, base)
@@ -60,9 +61,12 @@ impl SweepSpec {
             if !TOP_KEYS.contains(&k.as_str()) {
                 return Err(fail(
                     k,
-                    short(v),
+                    shown_value(v),
                     format!(
-                        "unknown key; the keys of a sweep file are: {}",
+                        "unknown key; {}the keys of a sweep file are: {}",
+                        closest(k, &TOP_KEYS)
+                            .map(|c| format!("did you mean {c}? "))
+                            .unwrap_or_default(),
                         TOP_KEYS.join(", ")
                     ),
                 ));
@@ -73,7 +77,7 @@ impl SweepSpec {
             Some(v) => {
                 return Err(fail(
                     "scene",
-                    short(v),
+                    shown_value(v),
                     "must be a non-empty string: the scene file, relative to the sweep file".into(),
                 ))
             }
@@ -93,7 +97,7 @@ impl SweepSpec {
             Some(v) => {
                 return Err(fail(
                     "seed",
-                    short(v),
+                    shown_value(v),
                     "must be an integer 0 ..= 18446744073709551615 (a string of digits above \
                      2^63 - 1)"
                         .into(),
@@ -113,7 +117,7 @@ impl SweepSpec {
             Some(v) => {
                 return Err(fail(
                     "replicates",
-                    short(v),
+                    shown_value(v),
                     format!("must be an integer in [1, {MAX_REPLICATES}]"),
                 ))
             }
@@ -124,7 +128,7 @@ impl SweepSpec {
             Some(v) => {
                 return Err(fail(
                     "set",
-                    short(v),
+                    shown_value(v),
                     "must be a table of fixed overrides: [set] \"lid.stress\" = 100".into(),
                 ))
             }
@@ -135,7 +139,7 @@ impl SweepSpec {
             Some(v) => {
                 return Err(fail(
                     "grid",
-                    short(v),
+                    shown_value(v),
                     "must be a table of lists: [grid] \"lid.stress\" = [100, 1000]".into(),
                 ))
             }
@@ -146,7 +150,7 @@ impl SweepSpec {
             let toml::Value::Array(values) = v else {
                 return Err(fail(
                     &gkey,
-                    short(&v),
+                    shown_value(&v),
                     "must be a non-empty list of values, e.g. [100, 1000]".into(),
                 ));
             };
@@ -162,7 +166,7 @@ impl SweepSpec {
                 if canon[..i].contains(c) {
                     return Err(fail(
                         &gkey,
-                        short(&toml::Value::Array(values.clone())),
+                        shown_value(&toml::Value::Array(values.clone())),
                         format!("the value {c} appears twice; every value of a list must differ"),
                     ));
                 }
@@ -173,18 +177,18 @@ impl SweepSpec {
             if grid.iter().any(|(g, _)| g == key) {
                 return Err(fail(
                     &format!("set.\"{key}\""),
-                    short(v),
+                    shown_value(v),
                     "this key is also in [grid]; give it in one of the two tables".into(),
                 ));
             }
         }
         let seeded = set
             .iter()
-            .map(|(k, v)| (format!("set.\"{k}\""), short(v)))
+            .map(|(k, v)| (format!("set.\"{k}\""), shown_value(v)))
             .chain(grid.iter().map(|(k, v)| {
                 (
                     format!("grid.\"{k}\""),
-                    short(&toml::Value::Array(v.clone())),
+                    shown_value(&toml::Value::Array(v.clone())),
                 )
             }))
             .find(|(k, _)| k.ends_with("\"run.seed\""));
@@ -227,7 +231,7 @@ fn flatten(
             return Err(SweepError::File(SceneError::Invalid {
                 file: file.to_string(),
                 key: format!("{section}.\"{key}\""),
-                value: short(v),
+                value: shown_value(v),
                 allowed: "malformed dotted key; write scene keys as \"lid.stress\"".into(),
             }));
         }
@@ -262,16 +266,6 @@ pub fn canonical_value(v: &toml::Value) -> String {
             format!("[{}]", items.join(","))
         }
         toml::Value::Table(t) => toml::Value::Table(t.clone()).to_string(),
-    }
-}
-
-/// A value as it appears in an error message (shortened).
-pub(super) fn short(v: &toml::Value) -> String {
-    let s = v.to_string();
-    if s.chars().count() > 60 {
-        format!("{}…", s.chars().take(60).collect::<String>())
-    } else {
-        s
     }
 }
 
