@@ -118,10 +118,7 @@ fn plot(rows: &[Row], setting: Setting, against_cost: bool) -> Option<LogLogPlot
 }
 
 fn write_file(path: &Path, text: &str) -> Result<(), String> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, text)
-        .and_then(|_| std::fs::rename(&tmp, path))
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))
+    crate::output::atomic::write_atomic(path, text.as_bytes()).map_err(|e| e.to_string())
 }
 
 /// Writes `accuracy.csv`, the plots and `ACCURACY.md` into `dir` (created if needed).

@@ -20,6 +20,7 @@ use super::table::Table;
 use super::AnalysisError;
 use crate::scene::Scene;
 use serde::Serialize;
+use std::io::Write;
 use std::path::Path;
 
 /// Settings of `actinet analyze` (defaults: the supplement's).
@@ -263,17 +264,16 @@ fn time_fit(
 }
 
 impl Analysis {
-    /// Writes `dir/analysis.json` (temporary file, then rename).
+    /// Writes `dir/analysis.json` atomically.
     pub fn write(&self, dir: &Path) -> Result<(), AnalysisError> {
-        let path = dir.join("analysis.json");
-        let tmp = dir.join("analysis.json.tmp");
-        let text = serde_json::to_string_pretty(self).expect("analysis serialises");
-        let io = |p: &Path, e: std::io::Error| AnalysisError::Io {
-            path: p.display().to_string(),
-            reason: e.to_string(),
-        };
-        std::fs::write(&tmp, text + "\n").map_err(|e| io(&tmp, e))?;
-        std::fs::rename(&tmp, &path).map_err(|e| io(&path, e))
+        let text = serde_json::to_string_pretty(self).expect("analysis serialises") + "\n";
+        crate::output::atomic::write_atomic_with(&dir.join("analysis.json"), |w| {
+            w.write_all(text.as_bytes())
+        })
+        .map_err(|e| AnalysisError::Io {
+            path: e.path.display().to_string(),
+            reason: e.source.to_string(),
+        })
     }
 
     /// A short human-readable table of the main results.

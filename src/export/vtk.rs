@@ -210,18 +210,12 @@ fn write_sample(out: &Path, index: usize, fils: &[Polyline]) -> Result<PathBuf, 
     Ok(path)
 }
 
-/// Writes `path` through a temporary file and a rename, reporting any write error.
+/// Writes `path` atomically (see [`crate::output::atomic`]), reporting any write error.
 fn write_atomic(
     path: &Path,
     body: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
 ) -> Result<(), ExportError> {
-    let tmp = path.with_extension("tmp");
-    let file = File::create(&tmp).map_err(|e| io(&tmp, e))?;
-    let mut w = BufWriter::new(file);
-    body(&mut w).map_err(|e| io(&tmp, e))?;
-    w.flush().map_err(|e| io(&tmp, e))?;
-    drop(w);
-    std::fs::rename(&tmp, path).map_err(|e| io(path, e))
+    crate::output::atomic::write_atomic_with(path, body).map_err(|e| io(&e.path, e.source))
 }
 
 fn io(path: &Path, e: impl std::fmt::Display) -> ExportError {

@@ -131,7 +131,7 @@ pub fn reproduce_command(a: ReproduceArgs) -> Result<(), String> {
         &markdown,
         started.elapsed().as_secs_f64(),
     );
-    crate::sweep::manifest::write_atomic(&markdown, &text).map_err(|e| e.to_string())?;
+    crate::output::atomic::write_atomic(&markdown, text.as_bytes()).map_err(|e| e.to_string())?;
     eprintln!(
         "actinet: reproduce: {} figures, {} -> {}",
         written.len(),

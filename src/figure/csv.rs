@@ -36,9 +36,10 @@ impl Csv {
         s
     }
 
-    /// Writes the table to `path` (temporary file, then rename).
+    /// Writes the table to `path` atomically.
     pub fn write(&self, path: &Path) -> Result<(), String> {
-        crate::sweep::manifest::write_atomic(path, &self.render()).map_err(|e| e.to_string())
+        crate::output::atomic::write_atomic(path, self.render().as_bytes())
+            .map_err(|e| e.to_string())
     }
 }
 

@@ -164,7 +164,8 @@ impl Study {
         let out = dir.join(self.name);
         std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
         let write = |name: &str, text: &str| {
-            crate::sweep::manifest::write_atomic(&out.join(name), text).map_err(|e| e.to_string())
+            crate::output::atomic::write_atomic(&out.join(name), text.as_bytes())
+                .map_err(|e| e.to_string())
         };
         write("scene.toml", &self.scene)?;
         write("sweep.toml", &self.sweep_toml())?;

@@ -12,6 +12,7 @@ mod draw;
 pub use draw::register_font;
 pub mod overview;
 
+use std::io::Write;
 use std::path::Path;
 use thiserror::Error;
 
@@ -150,9 +151,8 @@ impl Figure {
             let backend = plotters::backend::SVGBackend::with_string(&mut text, self.size());
             draw::render(self, backend, path)?;
         }
-        let tmp = path.with_extension("svg.tmp");
-        std::fs::write(&tmp, text).map_err(|e| io(&tmp, e))?;
-        rename_or_clean(&tmp, path)
+        crate::output::atomic::write_atomic_with(path, |w| w.write_all(text.as_bytes()))
+            .map_err(|e| io(&e.path, e.source))
     }
 
     /// Writes `STEM.png` and `STEM.svg`.

@@ -134,7 +134,7 @@ fn write_slurm(p: &Prepared, mut settings: SlurmSettings) -> Result<(), String> 
     std::fs::create_dir_all(&logs).map_err(|e| format!("{}: {e}", logs.display()))?;
     let script = super::slurm::script(&out, &exe, p.runs.len(), &settings);
     let path = out.join("sweep.sbatch");
-    super::manifest::write_atomic(&path, &script).map_err(|e| e.to_string())?;
+    crate::output::atomic::write_atomic(&path, script.as_bytes()).map_err(|e| e.to_string())?;
     let o = Outcome::tally(&states, 0);
     eprintln!(
         "actinet: sweep: {} ({} to run); submit with: sbatch {}; then collect with: actinet sweep {} --out {} --collect",

@@ -117,21 +117,6 @@ pub fn csv_line(fields: &[String]) -> String {
     quoted.join(",") + "\n"
 }
 
-/// Writes `text` to `path` atomically (temporary file in the same folder, then rename).
-pub fn write_atomic(path: &Path, text: &str) -> Result<(), SweepError> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp{}",
-        path.extension().and_then(|e| e.to_str()).unwrap_or(""),
-        std::process::id()
-    ));
-    let io = |p: &Path, e: std::io::Error| SweepError::Io {
-        path: p.display().to_string(),
-        reason: e.to_string(),
-    };
-    std::fs::write(&tmp, text).map_err(|e| io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| io(path, e))
-}
-
 /// The run name of data row `index` (0-based) of a manifest file.
 pub fn run_at(manifest: &Path, index: usize) -> Result<String, SweepError> {
     let text = std::fs::read_to_string(manifest).map_err(|e| SweepError::Io {

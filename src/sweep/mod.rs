@@ -21,6 +21,7 @@ use crate::scene::Scene;
 use manifest::{run_state, RunState, ERROR_FILE};
 use plan::PlannedRun;
 use spec::SweepSpec;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -69,7 +70,7 @@ impl Prepared {
             std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
         }
         for r in &p.runs {
-            manifest::write_atomic(&plan_file(out, &r.name), &r.resolved)?;
+            write_text(&plan_file(out, &r.name), &r.resolved)?;
         }
         Ok(p)
     }
@@ -90,7 +91,7 @@ impl Prepared {
     /// Rewrites `manifest.csv` (atomically) from `states`.
     pub fn write_manifest(&self, states: &[RunState]) -> Result<(), SweepError> {
         let text = manifest::render(&self.grid_keys(), &self.runs, states);
-        manifest::write_atomic(&self.manifest_path(), &text)
+        write_text(&self.manifest_path(), &text)
     }
 
     /// `out/manifest.csv`.
@@ -267,6 +268,12 @@ pub fn run_task(out: &Path, index: usize) -> Result<String, String> {
     }
     execute(out, &name, &resolved).map_err(|e| format!("{name}: {e}"))?;
     Ok(format!("{name}: completed"))
+}
+
+/// Writes a plan file or the manifest atomically (several processes may rewrite the manifest).
+fn write_text(path: &Path, text: &str) -> Result<(), SweepError> {
+    crate::output::atomic::write_atomic_with(path, |w| w.write_all(text.as_bytes()))
+        .map_err(|e| io(&e.path, e.source))
 }
 
 fn io(path: &Path, e: std::io::Error) -> SweepError {
