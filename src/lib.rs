@@ -31,6 +31,7 @@ pub mod run;
 pub mod scene;
 pub mod solver;
 pub mod spatial;
+pub mod stats;
 pub mod sweep;
 pub mod text;
 

@@ -3,13 +3,11 @@
 
 /// Mean and standard error of the mean of independent samples (SE = 0 for one sample).
 pub fn mean_se(x: &[f64]) -> (f64, f64) {
-    let n = x.len() as f64;
-    let m = x.iter().sum::<f64>() / n;
+    let (m, var) = crate::stats::mean_variance(x, crate::stats::Spread::Sample);
     if x.len() < 2 {
         return (m, 0.0);
     }
-    let var = x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (n - 1.0);
-    (m, (var / n).sqrt())
+    (m, (var / x.len() as f64).sqrt())
 }
 
 /// Mean of a correlated time series and its batch-means standard error: the series is cut into

@@ -97,8 +97,7 @@ pub fn subsample_bootstrap(
         ));
     }
     let k = values.len() as f64;
-    let mean = values.iter().sum::<f64>() / k;
-    let sd = (values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (k - 1.0)).sqrt();
+    let (mean, sd) = crate::stats::mean_sd(&values, crate::stats::Spread::Sample);
     let mut sorted = values.clone();
     sorted.sort_by(f64::total_cmp);
     let q = |p: f64| sorted[((p * (k - 1.0)).round() as usize).min(sorted.len() - 1)];

@@ -58,9 +58,7 @@ pub fn window_mean(
             got: format!("{} samples", vals.len()),
         });
     }
-    let n = vals.len() as f64;
-    let mean = vals.iter().sum::<f64>() / n;
-    let sd = (vals.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0)).sqrt();
+    let (mean, sd) = crate::stats::mean_sd(&vals, crate::stats::Spread::Sample);
     Ok(WindowMean {
         mean,
         sd,

@@ -81,8 +81,8 @@ fn mean_exponent(
         0 => None,
         1 => Some((v[0].0, v[0].1, 1)),
         n => {
-            let m = v.iter().map(|p| p.0).sum::<f64>() / n as f64;
-            let sd = (v.iter().map(|p| (p.0 - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
+            let values: Vec<f64> = v.iter().map(|p| p.0).collect();
+            let (m, sd) = crate::stats::mean_sd(&values, crate::stats::Spread::Sample);
             let h = crate::analysis::fit::student_t_quantile(n - 1) * sd / (n as f64).sqrt();
             Some((m, [m - h, m + h], n))
         }

@@ -20,6 +20,7 @@ use super::study::{levels, options_for, Study, StudyRun};
 use super::{num, save, Comparison, Scale, Written};
 use crate::analysis::Table;
 use crate::plot::{Axis, Figure, Mark, Panel, Series};
+use crate::stats::{mean_sd, Spread::Population};
 use std::path::Path;
 
 /// Stiffness of the lid's and the bottom's confinement potential (pN/µm), swept by S1, S2.
@@ -153,18 +154,6 @@ struct Summary {
     reach: Option<f64>,
 }
 
-fn mean_sd(v: &[f64]) -> (f64, f64) {
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    (
-        m,
-        (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / n).sqrt(),
-    )
-}
-
 fn summarise(ts: &Table, window: (f64, f64), sigma0: f64) -> Option<Summary> {
     let t = ts.column("time").ok()?;
     let h = ts.column("height").ok()?;
@@ -180,8 +169,8 @@ fn summarise(ts: &Table, window: (f64, f64), sigma0: f64) -> Option<Summary> {
     Some(Summary {
         end: *t.last()?,
         height: *h.last()?,
-        top: mean_sd(&inside(top)),
-        bottom: mean_sd(&inside(bottom)),
+        top: mean_sd(&inside(top), Population),
+        bottom: mean_sd(&inside(bottom), Population),
         reach: t.iter().zip(top).find(|(_, s)| **s >= sigma0).map(|p| *p.0),
     })
 }
@@ -387,7 +376,7 @@ fn level_means(
                 .filter_map(|r| summary_of(study, r).map(|s| value(&s)))
                 .filter(|x| x.is_finite())
                 .collect();
-            (!x.is_empty()).then(|| (v, mean_sd(&x).0))
+            (!x.is_empty()).then(|| (v, mean_sd(&x, Population).0))
         })
         .collect()
 }
@@ -411,7 +400,7 @@ fn height_range(
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
                 (a.min(*x), b.max(*x))
             });
-        (hi - lo) / mean_sd(&v).0
+        (hi - lo) / mean_sd(&v, Population).0
     });
     Comparison {
         quantity: format!("(max − min)/mean of h(T) over {what}"),

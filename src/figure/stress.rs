@@ -221,9 +221,7 @@ fn mean_over(
             if v.is_empty() {
                 return None;
             }
-            let n = v.len() as f64;
-            let m = v.iter().sum::<f64>() / n;
-            let sd = (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / n).sqrt();
+            let (m, sd) = crate::stats::mean_sd(&v, crate::stats::Spread::Population);
             Some((t[i], m, sd))
         })
         .collect()
