@@ -133,6 +133,12 @@ fn execute(cmd: Command) -> Result<(), String> {
             keep_checkpoints,
         } => {
             let (s, warnings) = Scene::load(&scene, &set).map_err(|e| e.to_string())?;
+            if out.exists() && !out.is_dir() {
+                return Err(format!(
+                    "--out {}: is not a folder; --out must be a folder (a new one is created)",
+                    out.display()
+                ));
+            }
             if out.join("summary.json").exists() && !force {
                 return Err(format!(
                     "{} already holds a run (summary.json); choose another --out or pass --force",

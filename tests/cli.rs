@@ -710,3 +710,112 @@ fn non_ascii_and_non_utf8_input_is_refused_cleanly() {
         "{err}"
     );
 }
+
+/// Errors of the commands that take a folder or a flag name the folder or the flag and what to
+/// pass instead.
+#[test]
+fn errors_point_at_the_argument_to_change() {
+    let tmp = TempDir::new("pointers");
+    let empty = tmp.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let e = empty.to_str().unwrap();
+    let afile = tmp.write("afile", "not a folder\n");
+    let f = afile.to_str().unwrap();
+    let piston = piston_toml();
+    let p = piston.to_str().unwrap();
+
+    // `plot` of a folder without a run reads, it does not write
+    let line = assert_one_line_error(
+        &actinet(&["plot", e]),
+        &[
+            &format!("cannot read {e}/timeseries.csv"),
+            &format!("{e} must be the output folder of a run"),
+        ],
+    );
+    assert!(!line.contains("cannot write"), "{line}");
+    // so do `analyze` and `export`
+    assert_one_line_error(
+        &actinet(&["analyze", e]),
+        &[
+            "scene.toml",
+            &format!("{e} must be the output folder of a run"),
+        ],
+    );
+    assert_one_line_error(
+        &actinet(&["export", e, "--vtk"]),
+        &[
+            "positions.csv",
+            &format!("{e} must be the output folder of a run"),
+        ],
+    );
+
+    // `--out` that is a file
+    let sweep = tmp.write(
+        "sweep.toml",
+        &format!("scene = {p:?}\nseed = 1\n[set]\n\"run.duration\" = 0.01\n"),
+    );
+    let line = assert_one_line_error(
+        &actinet(&["sweep", sweep.to_str().unwrap(), "--out", f, "--quiet"]),
+        &[
+            &format!("--out {f}: is not a folder"),
+            "--out must be a folder",
+        ],
+    );
+    assert!(!line.contains("plan"), "{line}");
+    assert_one_line_error(
+        &actinet(&["run", p, "--out", f, "--quiet"]),
+        &[
+            &format!("--out {f}: is not a folder"),
+            "--out must be a folder",
+        ],
+    );
+    assert_eq!(std::fs::read_to_string(&afile).unwrap(), "not a folder\n");
+
+    // `--set` with an unknown key blames the argument and suggests the key
+    for cmd in ["check", "run"] {
+        let run_dir = tmp.join("never");
+        let mut args = vec![cmd, p, "--set", "lid.stres=100"];
+        if cmd == "run" {
+            args.extend(["--out", run_dir.to_str().unwrap()]);
+        }
+        let line = assert_one_line_error(
+            &actinet(&args),
+            &[
+                "--set lid.stres=100:",
+                "unknown key",
+                "did you mean lid.stress?",
+            ],
+        );
+        assert!(
+            !line.contains("piston.toml"),
+            "the scene file is blamed: {line}"
+        );
+        assert!(!run_dir.exists());
+    }
+
+    // `analyze` of a run too short for the Savitzky–Golay window names the flag and a value
+    // that fits (0.3 s sampled every 0.01 s: 31 samples, so a half-window of at most 15)
+    let run = tmp.join("short");
+    assert_success(&actinet(&[
+        "run",
+        p,
+        "--out",
+        run.to_str().unwrap(),
+        "--set",
+        "run.duration=0.3",
+        "--quiet",
+    ]));
+    assert_one_line_error(
+        &actinet(&["analyze", run.to_str().unwrap()]),
+        &[
+            "--sg-half-window 20",
+            "needs 41 samples; got 31 samples",
+            "pass --sg-half-window 15 or less",
+        ],
+    );
+    // a run without positions.csv: `export` says how to get one
+    assert_one_line_error(
+        &actinet(&["export", run.to_str().unwrap(), "--vtk"]),
+        &["positions.csv", "--set output.positions=true"],
+    );
+}

@@ -127,8 +127,15 @@ pub fn velocity(t: &[f64], h: &[f64], sg: &SavitzkyGolay) -> Result<Vec<f64>, An
 /// Analyses the run in `dir` (its `timeseries.csv` and `scene.toml`).
 pub fn analyze_run(dir: &Path, opts: &AnalysisOptions) -> Result<Analysis, AnalysisError> {
     let scene_path = dir.join("scene.toml");
-    let (scene, _) =
-        Scene::load(&scene_path, &[]).map_err(|e| AnalysisError::Data(e.to_string()))?;
+    let (scene, _) = Scene::load(&scene_path, &[]).map_err(|e| {
+        let hint = match e {
+            crate::error::SceneError::Io { .. } => {
+                format!("; {}", crate::output::not_a_run_folder(dir))
+            }
+            _ => String::new(),
+        };
+        AnalysisError::Data(format!("{e}{hint}"))
+    })?;
     let piston = scene.piston.as_ref().ok_or_else(|| {
         AnalysisError::Data(format!(
             "{}: the run has no [piston], so no area S for densities and stresses",

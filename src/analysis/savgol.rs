@@ -52,13 +52,27 @@ impl SavitzkyGolay {
             });
         }
         if n < width {
+            // the widest window that fits the series and still exceeds the order
+            let fits = n.saturating_sub(1) / 2;
+            let fix = if fits >= 1 && 2 * fits + 1 > self.order {
+                format!(
+                    "pass --sg-half-window {fits} or less, or sample more often \
+                     (run.sample_interval)"
+                )
+            } else {
+                format!(
+                    "too few for any window of order {} (--sg-order): run longer or sample \
+                     more often (run.sample_interval)",
+                    self.order
+                )
+            };
             return Err(AnalysisError::TooShort {
                 what: format!(
-                    "the Savitzky–Golay window (2·{} + 1 samples)",
-                    self.half_window
+                    "the Savitzky–Golay window (--sg-half-window {}: 2·{} + 1 samples)",
+                    self.half_window, self.half_window
                 ),
                 needed: format!("{width} samples"),
-                got: format!("{n} samples"),
+                got: format!("{n} samples; {fix}"),
             });
         }
         Ok(())
@@ -181,8 +195,26 @@ mod tests {
     #[test]
     fn too_short_a_series_or_too_high_an_order_is_an_error() {
         let t: Vec<f64> = (0..10).map(|i| i as f64).collect();
-        let err = SavitzkyGolay::default().apply(&t, &t).unwrap_err();
-        assert!(err.to_string().contains("41 samples"), "{err}");
+        let err = SavitzkyGolay::default()
+            .apply(&t, &t)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with(
+                "the Savitzky–Golay window (--sg-half-window 20: 2·20 + 1 samples) \
+                             needs 41 samples; got 10 samples; pass --sg-half-window 4 or less"
+            ),
+            "{err}"
+        );
+        // a series too short for any window above the order says so
+        let err = SavitzkyGolay::default()
+            .apply(&t[..3], &t[..3])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("got 3 samples; too few for any window of order 3 (--sg-order)"),
+            "{err}"
+        );
         let err = SavitzkyGolay {
             half_window: 2,
             order: 5,

@@ -34,7 +34,14 @@ pub fn export_vtk(dir: &Path, out: &Path) -> Result<VtkExport, ExportError> {
     };
     let file = File::open(&src).map_err(|e| ExportError::Io {
         path: name.clone(),
-        reason: format!("{e} (a run writes positions.csv only with output.positions = true)"),
+        reason: if dir.join("scene.toml").is_file() {
+            format!(
+                "{e}; a run writes positions.csv only with output.positions = true: run the \
+                 scene again with --set output.positions=true"
+            )
+        } else {
+            format!("{e}; {}", crate::output::not_a_run_folder(dir))
+        },
     })?;
     std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
     let mut lines = BufReader::new(file).lines();

@@ -162,7 +162,8 @@ impl Study {
     /// SLURM script), then analyses every completed run. Returns `None` after `--slurm`.
     pub fn execute(&self, dir: &Path, exec: &Execution) -> Result<Option<Vec<StudyRun>>, String> {
         let out = dir.join(self.name);
-        std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+        std::fs::create_dir_all(&out)
+            .map_err(|e| format!("cannot create {}: {e}", out.display()))?;
         let write = |name: &str, text: &str| {
             crate::output::atomic::write_atomic(&out.join(name), text.as_bytes())
                 .map_err(|e| e.to_string())

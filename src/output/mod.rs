@@ -10,3 +10,12 @@ pub mod timeseries;
 pub use layers::LayersWriter;
 pub use summary::Summary;
 pub use timeseries::{PositionsWriter, TimeseriesWriter};
+
+/// What to change when a command given a run folder (`actinet analyze`, `plot`, `export`)
+/// finds none of a run's files in `dir`.
+pub fn not_a_run_folder(dir: &std::path::Path) -> String {
+    format!(
+        "{} must be the output folder of a run (the --out of `actinet run`)",
+        dir.display()
+    )
+}

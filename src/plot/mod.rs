@@ -22,6 +22,9 @@ pub enum PlotError {
     /// The file could not be written.
     #[error("cannot write {path}: {reason}")]
     Io { path: String, reason: String },
+    /// The data to draw could not be read (the message names the file and what to change).
+    #[error("cannot read {0}")]
+    Read(String),
     /// Nothing to draw (no finite point, or none positive on a log axis).
     #[error("{0}")]
     Empty(String),

@@ -2,23 +2,22 @@
 //! time), drawn from `timeseries.csv` at the end of every `actinet run` and by `actinet plot`.
 
 use super::{Axis, Figure, Mark, Panel, PlotError, Series};
-use crate::analysis::Table;
+use crate::analysis::{AnalysisError, Table};
 use std::path::{Path, PathBuf};
 
 /// The four-panel overview of the run in `dir`, from its `timeseries.csv`.
 pub fn overview_figure(dir: &Path) -> Result<Figure, PlotError> {
-    let path = dir.join("timeseries.csv");
-    let ts = Table::read(&path).map_err(|e| PlotError::Io {
-        path: path.display().to_string(),
-        reason: e.to_string(),
+    let ts = Table::read(&dir.join("timeseries.csv")).map_err(|e| {
+        let hint = match e {
+            AnalysisError::Io { .. } => format!("; {}", crate::output::not_a_run_folder(dir)),
+            _ => String::new(),
+        };
+        PlotError::Read(format!("{e}{hint}"))
     })?;
     let col = |name: &str| {
         ts.column(name)
             .map(<[f64]>::to_vec)
-            .map_err(|e| PlotError::Io {
-                path: path.display().to_string(),
-                reason: e.to_string(),
-            })
+            .map_err(|e| PlotError::Read(e.to_string()))
     };
     let t = col("time")?;
     let panel = |title: &str, label: &str, y: Vec<f64>| Panel {

@@ -131,7 +131,7 @@ fn write_slurm(p: &Prepared, mut settings: SlurmSettings) -> Result<(), String> 
         .max()
         .unwrap_or(1);
     let logs = out.join("slurm");
-    std::fs::create_dir_all(&logs).map_err(|e| format!("{}: {e}", logs.display()))?;
+    std::fs::create_dir_all(&logs).map_err(|e| format!("cannot create {}: {e}", logs.display()))?;
     let script = super::slurm::script(&out, &exe, p.runs.len(), &settings);
     let path = out.join("sweep.sbatch");
     crate::output::atomic::write_atomic(&path, script.as_bytes()).map_err(|e| e.to_string())?;

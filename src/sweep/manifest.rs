@@ -121,7 +121,7 @@ pub fn csv_line(fields: &[String]) -> String {
 pub fn run_at(manifest: &Path, index: usize) -> Result<String, SweepError> {
     let text = std::fs::read_to_string(manifest).map_err(|e| SweepError::Io {
         path: manifest.display().to_string(),
-        reason: e.to_string(),
+        reason: format!("{e}; DIR must be a sweep folder written by `actinet sweep --slurm`"),
     })?;
     let rows: Vec<&str> = text.lines().skip(1).collect();
     let row = rows.get(index).ok_or_else(|| {

@@ -65,6 +65,22 @@ impl Prepared {
             runs,
             out: out.to_path_buf(),
         };
+        let out_error = |reason: String| SweepError::Io {
+            path: format!("--out {}", out.display()),
+            reason,
+        };
+        if out.exists() && !out.is_dir() {
+            return Err(out_error(
+                "is not a folder; --out must be a folder: a new one, or that of an earlier \
+                 run of this sweep to resume it"
+                    .into(),
+            ));
+        }
+        std::fs::create_dir_all(out).map_err(|e| {
+            out_error(format!(
+                "cannot create the sweep folder (--out): {e}; choose another --out"
+            ))
+        })?;
         for d in ["plan", "runs"] {
             let dir = out.join(d);
             std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
