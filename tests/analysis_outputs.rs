@@ -1,8 +1,9 @@
 //! The analysis and output commands through the built binary: `actinet analyze` on a
 //! synthetic run with known answers (and its error on a run shorter than its window),
 //! `overview.png` after every run and `actinet plot`, `actinet export --vtk` read back by the
-//! official VTK reader (Python `vtk` package, installed by `.ci/run`), and `layers.csv`
-//! checked against the positions and the total polymer length.
+//! official VTK reader (Python `vtk` package: opt-in, run when `ACTINET_PYTHON` names a
+//! python that has it, as `.ci/run` does), and `layers.csv` checked against the positions and
+//! the total polymer length.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -220,21 +221,12 @@ fn every_run_draws_overview_png_and_plot_redraws_it() {
     std::fs::remove_dir_all(&empty).ok();
 }
 
-/// The interpreter with the `vtk` package: `$ACTINET_PYTHON`, else the virtual environment
-/// `.ci/run` makes (`target/ci-venv`), else python3.
-fn python() -> Option<String> {
-    let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/ci-venv/bin/python");
-    let py = std::env::var("ACTINET_PYTHON").unwrap_or_else(|_| {
-        if venv.is_file() {
-            venv.display().to_string()
-        } else {
-            "python3".into()
-        }
-    });
-    match Command::new(&py).arg("--version").output() {
-        Ok(o) if o.status.success() => Some(py),
-        _ => None,
-    }
+/// The interpreter with the `vtk` package, opted into by `ACTINET_PYTHON` (`.ci/run` sets it
+/// to the virtual environment it makes, `target/ci-venv`); `None` when it is not set.
+fn python_with_vtk() -> Option<String> {
+    std::env::var("ACTINET_PYTHON")
+        .ok()
+        .filter(|p| !p.is_empty())
 }
 
 const READ_BACK: &str = r#"
@@ -273,20 +265,23 @@ fn vtk_export_reads_back_with_the_official_vtk_reader() {
     let out = actinet(&["export", dir.to_str().unwrap(), "--vtk"]);
     assert_ok(&out);
     let pvd = dir.join("vtk/positions.pvd");
-    let Some(py) = python() else {
+    assert!(pvd.is_file(), "{} not written", pvd.display());
+    let Some(py) = python_with_vtk() else {
         eprintln!(
-            "\n!!!! SKIPPED vtk_export_reads_back_with_the_official_vtk_reader: no python3 on \
-             this machine (install python3 and `pip install vtk`, as .ci/run does) !!!!\n"
+            "\nvtk_export_reads_back_with_the_official_vtk_reader: the export ran, the read-back \
+             with VTK's reader did not (it is opt-in). To run it: python3 -m venv /tmp/vtk-venv \
+             && /tmp/vtk-venv/bin/pip install vtk && ACTINET_PYTHON=/tmp/vtk-venv/bin/python \
+             cargo test --release --test analysis_outputs vtk (.ci/run does this)\n"
         );
         return;
     };
     let res = Command::new(&py)
         .args(["-c", READ_BACK, pvd.to_str().unwrap()])
         .output()
-        .unwrap();
+        .unwrap_or_else(|e| panic!("ACTINET_PYTHON={py} cannot be started: {e}"));
     assert!(
         res.status.success(),
-        "the VTK reader failed; is the `vtk` package installed for {py}? `.ci/run` installs it \
+        "the VTK reader failed; is the `vtk` package installed for ACTINET_PYTHON={py}? \
          (python3 -m venv target/ci-venv && target/ci-venv/bin/pip install vtk): {}",
         String::from_utf8_lossy(&res.stderr)
     );
