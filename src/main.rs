@@ -78,12 +78,15 @@ enum Command {
     Export(actinet::export::cli::ExportArgs),
     /// Measure the speed–accuracy trade of dt, segmentation and solver settings (ACCURACY.md).
     Accuracy {
-        /// Short runs and few settings (about a minute), for a smoke test.
+        /// Short runs and few settings (about a minute), for a smoke test; written to
+        /// target/accuracy-quick unless --out says otherwise.
         #[arg(long)]
         quick: bool,
-        /// Output folder for accuracy.csv, the plots and ACCURACY.md.
-        #[arg(long, default_value = "accuracy")]
-        out: PathBuf,
+        /// Output folder for accuracy.csv, the plots and ACCURACY.md [default: accuracy (the
+        /// shipped study); with --quick: target/accuracy-quick, so that a smoke test never
+        /// overwrites the shipped study].
+        #[arg(long)]
+        out: Option<PathBuf>,
         /// Run only these observable families (lid, ratchet, stall, drag, bending, network).
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
@@ -112,7 +115,9 @@ fn execute(cmd: Command) -> Result<(), String> {
         Command::Analyze(a) => actinet::analysis::cli::analyze_command(a),
         Command::Plot(a) => actinet::plot::cli::plot_command(a),
         Command::Export(a) => actinet::export::cli::export_command(a),
-        Command::Accuracy { quick, out, only } => actinet::accuracy::command(quick, &only, &out),
+        Command::Accuracy { quick, out, only } => {
+            actinet::accuracy::command(quick, &only, out.as_deref())
+        }
         Command::Figure(a) => actinet::figure::cli::figure_command(a),
         Command::Reproduce(a) => actinet::figure::cli::reproduce_command(a),
         Command::Check { scene, set } => {

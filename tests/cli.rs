@@ -819,3 +819,46 @@ fn errors_point_at_the_argument_to_change() {
         &["positions.csv", "--set output.positions=true"],
     );
 }
+
+/// `actinet accuracy --quick` run from a repository root never writes over the shipped study
+/// in `accuracy/`: by default it writes `target/accuracy-quick/`, and its --help says so.
+#[test]
+fn a_quick_accuracy_study_does_not_overwrite_the_shipped_one() {
+    let root = TempDir::new("accuracy");
+    let shipped = root.join("accuracy");
+    std::fs::create_dir_all(&shipped).unwrap();
+    std::fs::write(shipped.join("ACCURACY.md"), "the shipped study\n").unwrap();
+    let out = Command::new(BIN)
+        .args(["accuracy", "--quick", "--only", "lid"])
+        .current_dir(&root.0)
+        .output()
+        .unwrap();
+    assert_success(&out);
+    assert!(
+        text(&out.stderr).contains("-> target/accuracy-quick/ACCURACY.md"),
+        "{}",
+        describe(&out)
+    );
+    assert_eq!(
+        std::fs::read_to_string(shipped.join("ACCURACY.md")).unwrap(),
+        "the shipped study\n"
+    );
+    assert_eq!(
+        std::fs::read_dir(&shipped).unwrap().count(),
+        1,
+        "accuracy/ written"
+    );
+    let quick = root.join("target/accuracy-quick");
+    for f in ["ACCURACY.md", "accuracy.csv"] {
+        assert!(
+            quick.join(f).is_file(),
+            "{f} not written in {}",
+            quick.display()
+        );
+    }
+    let help = text(&actinet(&["accuracy", "--help"]).stdout);
+    assert!(
+        help.contains("with --quick: target/accuracy-quick"),
+        "--help does not name the quick default: {help}"
+    );
+}

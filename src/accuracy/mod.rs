@@ -64,9 +64,17 @@ pub fn run_study(
     Ok((rows, time))
 }
 
-/// `actinet accuracy [--quick] [--only F,..] --out DIR`: runs the study and writes
-/// `DIR/accuracy.csv`, the plots and `DIR/ACCURACY.md`.
-pub fn command(quick: bool, only: &[String], out: &Path) -> Result<(), String> {
+/// Where the full study is shipped (and written by default), relative to the repository root.
+pub const SHIPPED_DIR: &str = "accuracy";
+
+/// Where `--quick` writes by default: never over the shipped study.
+pub const QUICK_DIR: &str = "target/accuracy-quick";
+
+/// `actinet accuracy [--quick] [--only F,..] [--out DIR]`: runs the study and writes
+/// `DIR/accuracy.csv`, the plots and `DIR/ACCURACY.md`; `DIR` is [`SHIPPED_DIR`] by default,
+/// [`QUICK_DIR`] for a quick run.
+pub fn command(quick: bool, only: &[String], out: Option<&Path>) -> Result<(), String> {
+    let out = out.unwrap_or(Path::new(if quick { QUICK_DIR } else { SHIPPED_DIR }));
     let scale = if quick { Scale::Quick } else { Scale::Full };
     let (rows, time) = run_study(scale, only, &mut |line| eprintln!("actinet: {line}"))?;
     report::write(out, scale, &rows, &time)?;
