@@ -31,7 +31,9 @@ pub mod run;
 pub mod scene;
 pub mod solver;
 pub mod spatial;
+pub mod stats;
 pub mod sweep;
+pub mod text;
 
 /// This crate's version, stamped into every output.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

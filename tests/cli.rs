@@ -617,3 +617,248 @@ fn an_unstable_run_stops_with_a_clear_error_and_a_failed_summary() {
         "only the t = 0 row was written before the failure"
     );
 }
+
+/// Non-ASCII and non-UTF-8 input (keys, values, files, `--set` arguments, paths) is refused
+/// with exit status 1 and one line naming what to change, never a panic (status 101).
+#[test]
+fn non_ascii_and_non_utf8_input_is_refused_cleanly() {
+    use std::os::unix::ffi::OsStrExt;
+    let tmp = TempDir::new("utf8");
+    let long = tmp.write(
+        "long.toml",
+        &format!("[medium]\nviscosity = \"{}\"\n", "µσ".repeat(50)),
+    );
+    let key = tmp.write("key.toml", "[lid]\n\"strèss\" = 100\n[piston]\n");
+    let bytes = tmp.join("bytes.toml");
+    std::fs::write(&bytes, b"[run]\ndt = 0.001 # \xb5s\n").unwrap();
+    let cases: Vec<(Vec<String>, Vec<&str>)> = vec![
+        (
+            vec![long.display().to_string()],
+            vec![
+                "long.toml",
+                "medium.viscosity = \"µσµσ",
+                "…",
+                "must be a number",
+            ],
+        ),
+        (
+            vec![key.display().to_string()],
+            vec![
+                "key.toml",
+                "lid.\"strèss\" = 100",
+                "did you mean lid.stress?",
+            ],
+        ),
+        (
+            vec![bytes.display().to_string()],
+            vec![
+                "bytes.toml",
+                "byte 0xB5 at line 2, column 14",
+                "save the file as UTF-8",
+            ],
+        ),
+        (
+            vec![
+                piston_toml().display().to_string(),
+                "--set".into(),
+                format!("lid.stress={}", "σ".repeat(80)),
+            ],
+            vec!["lid.stress = \"σσσ", "…", "must be a number"],
+        ),
+        (
+            vec![
+                piston_toml().display().to_string(),
+                "--set".into(),
+                "µ.x=1".into(),
+            ],
+            vec!["--set µ.x=1", "\"µ\" = { x = 1 }: unknown key"],
+        ),
+    ];
+    for (args, wants) in cases {
+        let mut all = vec!["check"];
+        all.extend(args.iter().map(String::as_str));
+        let out = actinet(&all);
+        assert_eq!(out.status.code(), Some(1), "{}", describe(&out));
+        let line = assert_one_line_error(&out, &wants);
+        assert!(line.starts_with("actinet: error: "), "{line}");
+    }
+
+    // a `--set` argument that is not UTF-8 is a usage error of the command line (status 2)
+    let out = Command::new(BIN)
+        .arg("check")
+        .arg(piston_toml())
+        .arg("--set")
+        .arg(std::ffi::OsStr::from_bytes(b"lid.stress=\xff"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("invalid UTF-8"),
+        "{}",
+        describe(&out)
+    );
+    // a scene path that is not UTF-8 is named (lossily) in the error
+    let out = Command::new(BIN)
+        .arg("check")
+        .arg(tmp.0.join(std::ffi::OsStr::from_bytes(b"sc\xe9ne.toml")))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", describe(&out));
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(
+        err.contains("sc\u{fffd}ne.toml: cannot read the scene: No such file"),
+        "{err}"
+    );
+}
+
+/// Errors of the commands that take a folder or a flag name the folder or the flag and what to
+/// pass instead.
+#[test]
+fn errors_point_at_the_argument_to_change() {
+    let tmp = TempDir::new("pointers");
+    let empty = tmp.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let e = empty.to_str().unwrap();
+    let afile = tmp.write("afile", "not a folder\n");
+    let f = afile.to_str().unwrap();
+    let piston = piston_toml();
+    let p = piston.to_str().unwrap();
+
+    // `plot` of a folder without a run reads, it does not write
+    let line = assert_one_line_error(
+        &actinet(&["plot", e]),
+        &[
+            &format!("cannot read {e}/timeseries.csv"),
+            &format!("{e} must be the output folder of a run"),
+        ],
+    );
+    assert!(!line.contains("cannot write"), "{line}");
+    // so do `analyze` and `export`
+    assert_one_line_error(
+        &actinet(&["analyze", e]),
+        &[
+            "scene.toml",
+            &format!("{e} must be the output folder of a run"),
+        ],
+    );
+    assert_one_line_error(
+        &actinet(&["export", e, "--vtk"]),
+        &[
+            "positions.csv",
+            &format!("{e} must be the output folder of a run"),
+        ],
+    );
+
+    // `--out` that is a file
+    let sweep = tmp.write(
+        "sweep.toml",
+        &format!("scene = {p:?}\nseed = 1\n[set]\n\"run.duration\" = 0.01\n"),
+    );
+    let line = assert_one_line_error(
+        &actinet(&["sweep", sweep.to_str().unwrap(), "--out", f, "--quiet"]),
+        &[
+            &format!("--out {f}: is not a folder"),
+            "--out must be a folder",
+        ],
+    );
+    assert!(!line.contains("plan"), "{line}");
+    assert_one_line_error(
+        &actinet(&["run", p, "--out", f, "--quiet"]),
+        &[
+            &format!("--out {f}: is not a folder"),
+            "--out must be a folder",
+        ],
+    );
+    assert_eq!(std::fs::read_to_string(&afile).unwrap(), "not a folder\n");
+
+    // `--set` with an unknown key blames the argument and suggests the key
+    for cmd in ["check", "run"] {
+        let run_dir = tmp.join("never");
+        let mut args = vec![cmd, p, "--set", "lid.stres=100"];
+        if cmd == "run" {
+            args.extend(["--out", run_dir.to_str().unwrap()]);
+        }
+        let line = assert_one_line_error(
+            &actinet(&args),
+            &[
+                "--set lid.stres=100:",
+                "unknown key",
+                "did you mean lid.stress?",
+            ],
+        );
+        assert!(
+            !line.contains("piston.toml"),
+            "the scene file is blamed: {line}"
+        );
+        assert!(!run_dir.exists());
+    }
+
+    // `analyze` of a run too short for the Savitzky–Golay window names the flag and a value
+    // that fits (0.3 s sampled every 0.01 s: 31 samples, so a half-window of at most 15)
+    let run = tmp.join("short");
+    assert_success(&actinet(&[
+        "run",
+        p,
+        "--out",
+        run.to_str().unwrap(),
+        "--set",
+        "run.duration=0.3",
+        "--quiet",
+    ]));
+    assert_one_line_error(
+        &actinet(&["analyze", run.to_str().unwrap()]),
+        &[
+            "--sg-half-window 20",
+            "needs 41 samples; got 31 samples",
+            "pass --sg-half-window 15 or less",
+        ],
+    );
+    // a run without positions.csv: `export` says how to get one
+    assert_one_line_error(
+        &actinet(&["export", run.to_str().unwrap(), "--vtk"]),
+        &["positions.csv", "--set output.positions=true"],
+    );
+}
+
+/// `actinet accuracy --quick` run from a repository root never writes over the shipped study
+/// in `accuracy/`: by default it writes `target/accuracy-quick/`, and its --help says so.
+#[test]
+fn a_quick_accuracy_study_does_not_overwrite_the_shipped_one() {
+    let root = TempDir::new("accuracy");
+    let shipped = root.join("accuracy");
+    std::fs::create_dir_all(&shipped).unwrap();
+    std::fs::write(shipped.join("ACCURACY.md"), "the shipped study\n").unwrap();
+    let out = Command::new(BIN)
+        .args(["accuracy", "--quick", "--only", "lid"])
+        .current_dir(&root.0)
+        .output()
+        .unwrap();
+    assert_success(&out);
+    assert!(
+        text(&out.stderr).contains("-> target/accuracy-quick/ACCURACY.md"),
+        "{}",
+        describe(&out)
+    );
+    assert_eq!(
+        std::fs::read_to_string(shipped.join("ACCURACY.md")).unwrap(),
+        "the shipped study\n"
+    );
+    assert_eq!(
+        std::fs::read_dir(&shipped).unwrap().count(),
+        1,
+        "accuracy/ written"
+    );
+    let quick = root.join("target/accuracy-quick");
+    for f in ["ACCURACY.md", "accuracy.csv"] {
+        assert!(
+            quick.join(f).is_file(),
+            "{f} not written in {}",
+            quick.display()
+        );
+    }
+    let help = text(&actinet(&["accuracy", "--help"]).stdout);
+    assert!(
+        help.contains("with --quick: target/accuracy-quick"),
+        "--help does not name the quick default: {help}"
+    );
+}

@@ -34,7 +34,14 @@ pub fn export_vtk(dir: &Path, out: &Path) -> Result<VtkExport, ExportError> {
     };
     let file = File::open(&src).map_err(|e| ExportError::Io {
         path: name.clone(),
-        reason: format!("{e} (a run writes positions.csv only with output.positions = true)"),
+        reason: if dir.join("scene.toml").is_file() {
+            format!(
+                "{e}; a run writes positions.csv only with output.positions = true: run the \
+                 scene again with --set output.positions=true"
+            )
+        } else {
+            format!("{e}; {}", crate::output::not_a_run_folder(dir))
+        },
     })?;
     std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
     let mut lines = BufReader::new(file).lines();
@@ -210,18 +217,12 @@ fn write_sample(out: &Path, index: usize, fils: &[Polyline]) -> Result<PathBuf, 
     Ok(path)
 }
 
-/// Writes `path` through a temporary file and a rename, reporting any write error.
+/// Writes `path` atomically (see [`crate::output::atomic`]), reporting any write error.
 fn write_atomic(
     path: &Path,
     body: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
 ) -> Result<(), ExportError> {
-    let tmp = path.with_extension("tmp");
-    let file = File::create(&tmp).map_err(|e| io(&tmp, e))?;
-    let mut w = BufWriter::new(file);
-    body(&mut w).map_err(|e| io(&tmp, e))?;
-    w.flush().map_err(|e| io(&tmp, e))?;
-    drop(w);
-    std::fs::rename(&tmp, path).map_err(|e| io(path, e))
+    crate::output::atomic::write_atomic_with(path, body).map_err(|e| io(&e.path, e.source))
 }
 
 fn io(path: &Path, e: impl std::fmt::Display) -> ExportError {

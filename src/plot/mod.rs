@@ -12,6 +12,7 @@ mod draw;
 pub use draw::register_font;
 pub mod overview;
 
+use std::io::Write;
 use std::path::Path;
 use thiserror::Error;
 
@@ -21,6 +22,9 @@ pub enum PlotError {
     /// The file could not be written.
     #[error("cannot write {path}: {reason}")]
     Io { path: String, reason: String },
+    /// The data to draw could not be read (the message names the file and what to change).
+    #[error("cannot read {0}")]
+    Read(String),
     /// Nothing to draw (no finite point, or none positive on a log axis).
     #[error("{0}")]
     Empty(String),
@@ -150,9 +154,8 @@ impl Figure {
             let backend = plotters::backend::SVGBackend::with_string(&mut text, self.size());
             draw::render(self, backend, path)?;
         }
-        let tmp = path.with_extension("svg.tmp");
-        std::fs::write(&tmp, text).map_err(|e| io(&tmp, e))?;
-        rename_or_clean(&tmp, path)
+        crate::output::atomic::write_atomic_with(path, |w| w.write_all(text.as_bytes()))
+            .map_err(|e| io(&e.path, e.source))
     }
 
     /// Writes `STEM.png` and `STEM.svg`.

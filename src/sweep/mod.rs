@@ -21,6 +21,7 @@ use crate::scene::Scene;
 use manifest::{run_state, RunState, ERROR_FILE};
 use plan::PlannedRun;
 use spec::SweepSpec;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -64,12 +65,28 @@ impl Prepared {
             runs,
             out: out.to_path_buf(),
         };
+        let out_error = |reason: String| SweepError::Io {
+            path: format!("--out {}", out.display()),
+            reason,
+        };
+        if out.exists() && !out.is_dir() {
+            return Err(out_error(
+                "is not a folder; --out must be a folder: a new one, or that of an earlier \
+                 run of this sweep to resume it"
+                    .into(),
+            ));
+        }
+        std::fs::create_dir_all(out).map_err(|e| {
+            out_error(format!(
+                "cannot create the sweep folder (--out): {e}; choose another --out"
+            ))
+        })?;
         for d in ["plan", "runs"] {
             let dir = out.join(d);
             std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
         }
         for r in &p.runs {
-            manifest::write_atomic(&plan_file(out, &r.name), &r.resolved)?;
+            write_text(&plan_file(out, &r.name), &r.resolved)?;
         }
         Ok(p)
     }
@@ -90,7 +107,7 @@ impl Prepared {
     /// Rewrites `manifest.csv` (atomically) from `states`.
     pub fn write_manifest(&self, states: &[RunState]) -> Result<(), SweepError> {
         let text = manifest::render(&self.grid_keys(), &self.runs, states);
-        manifest::write_atomic(&self.manifest_path(), &text)
+        write_text(&self.manifest_path(), &text)
     }
 
     /// `out/manifest.csv`.
@@ -267,6 +284,12 @@ pub fn run_task(out: &Path, index: usize) -> Result<String, String> {
     }
     execute(out, &name, &resolved).map_err(|e| format!("{name}: {e}"))?;
     Ok(format!("{name}: completed"))
+}
+
+/// Writes a plan file or the manifest atomically (several processes may rewrite the manifest).
+fn write_text(path: &Path, text: &str) -> Result<(), SweepError> {
+    crate::output::atomic::write_atomic_with(path, |w| w.write_all(text.as_bytes()))
+        .map_err(|e| io(&e.path, e.source))
 }
 
 fn io(path: &Path, e: std::io::Error) -> SweepError {
