@@ -74,6 +74,17 @@ fn growing_filament(h0: f64, lid: &str) -> Simulation {
     ))
 }
 
+/// Σ(σ_top − σ0) and Σ|σ_top − σ0| (Pa) over the next `steps` steps, σ0 = `target`.
+fn stress_errors(sim: &mut Simulation, steps: usize, target: f64) -> (f64, f64) {
+    let (mut sum, mut abs_sum) = (0.0, 0.0);
+    for _ in 0..steps {
+        let e = sim.step().expect("numerics").lid_stress - target;
+        sum += e;
+        abs_sum += e.abs();
+    }
+    (sum, abs_sum)
+}
+
 fn tip_heights(sim: &Simulation) -> Vec<f64> {
     sim.world
         .filaments
@@ -214,13 +225,7 @@ fn integral_identity_with_growing_filament() {
         ),
     );
     let target = force / AREA;
-    let mut sum = 0.0;
-    let mut abs_sum = 0.0;
-    for _ in 0..1000 {
-        let r = s.step().expect("numerics");
-        sum += r.lid_stress - target;
-        abs_sum += (r.lid_stress - target).abs();
-    }
+    let (sum, abs_sum) = stress_errors(&mut s, 1000, target);
     let c = s.counters();
     assert_eq!(
         (c.lid_clipped_steps, c.lid_floor_steps),
@@ -286,13 +291,8 @@ fn force_lid_holds_sigma0_plus_its_drag_on_a_growing_filament() {
         ),
     );
     let target = force / AREA;
-    let (mut sum, mut abs_sum) = (0.0, 0.0);
     let steps = 2000;
-    for _ in 0..steps {
-        let r = s.step().expect("numerics");
-        sum += r.lid_stress - target;
-        abs_sum += (r.lid_stress - target).abs();
-    }
+    let (sum, abs_sum) = stress_errors(&mut s, steps, target);
     let c = s.counters();
     assert_eq!((c.lid_clipped_steps, c.lid_floor_steps), (0, 0));
     let rise = s.world.lid_height.unwrap() - h0;

@@ -74,7 +74,7 @@ impl Crossings {
                 }
             }
         }
-        for (k, &(a, fa, sa)) in self.fast.iter().enumerate() {
+        for &(a, fa, sa) in &self.fast {
             let (p0, p1) = (&start[a as usize], &start[a as usize + 1]);
             let (mid_a, half_a) = ((p0 + p1) * 0.5, (p1 - p0).norm() * 0.5);
             for (fb, f) in world.filaments.iter().enumerate() {
@@ -83,7 +83,7 @@ impl Crossings {
                 }
                 for b in f.range().start as u32..f.range().end as u32 - 1 {
                     // a pair of two fast segments is examined once, from the first
-                    if self.fast[..k].iter().any(|&(v, _, _)| v == b) {
+                    if b < a && 2.0 * sweep(b) >= reach {
                         continue;
                     }
                     let (q0, q1) = (&start[b as usize], &start[b as usize + 1]);

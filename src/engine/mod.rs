@@ -7,10 +7,12 @@
 //!    end-of-step positions, then exact segment lengths restored;
 //! 3. **health**: non-finite values, runaway displacements or a failed solve stop the run with
 //!    an error;
-//! 4. **growth** ([`growth`]): Brownian-ratchet assembly at the load each plus end felt in the
+//! 4. **crossings** ([`crossings`]): the steric pairs that passed through each other in the
+//!    mechanics are counted;
+//! 5. **growth** ([`growth`]): Brownian-ratchet assembly at the load each plus end felt in the
 //!    mechanics, capping, re-segmentation, removal;
-//! 5. **measure**: σ_top and σ_bottom from the wall penetrations at the end of the step;
-//! 6. **lid** ([`lid`]): the numerical AFM moves the lid.
+//! 6. **measure**: σ_top and σ_bottom from the wall penetrations at the end of the step;
+//! 7. **lid** ([`lid`]): the numerical AFM or the force-loaded lid moves it.
 
 pub mod coupling;
 pub mod crossings;

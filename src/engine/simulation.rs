@@ -323,8 +323,8 @@ impl Simulation {
     }
 
     /// The steric settings the next step's contact search will use (`None` without
-    /// `[steric]`; the margin is 0 when `solver.contact_iterations` = 1), for benches and tools
-    /// that call [`ContactSearch::steric_couplings`] themselves.
+    /// `[steric]`), for benches and tools that call [`ContactSearch::steric_couplings`]
+    /// themselves.
     pub fn steric_constants(&self) -> Option<StericConstants> {
         self.steric
     }
