@@ -202,6 +202,13 @@ fn every_run_draws_overview_png_and_plot_redraws_it() {
     assert_ok(&out);
     assert!(png.is_file());
     let svg = std::fs::read_to_string(dir.join("overview.svg")).unwrap();
+    // the footer names the version as text, not as a quoted TOML string
+    let version = format!("actinet {}", env!("CARGO_PKG_VERSION"));
+    assert!(svg.contains(&version), "footer lacks {version:?}");
+    assert!(
+        !svg.contains("actinet &quot;") && !svg.contains("actinet \""),
+        "the footer quotes the version"
+    );
     for label in [
         "time t (s)",
         "height h (µm)",

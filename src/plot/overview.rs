@@ -82,7 +82,7 @@ fn scene_caption(v: &toml::Table) -> String {
     if let Some(s) = get("run", "dt") {
         parts.push(format!("dt = {s} s"));
     }
-    if let Some(s) = v.get("actinet_version") {
+    if let Some(s) = v.get("actinet_version").and_then(toml::Value::as_str) {
         parts.push(format!("actinet {s}"));
     }
     parts.join(",  ")
