@@ -259,7 +259,7 @@ pub fn s5(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Strin
         for sign in [-1.0, 1.0] {
             left.push(Series {
                 label: None,
-                points: m.iter().map(|p| (p.0, p.1 + sign * p.2)).collect(),
+                points: fraction_band(&m, sign),
                 mark: Mark::Dashed,
                 color,
             });
@@ -289,7 +289,7 @@ pub fn s5(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Strin
     let fig = Figure {
         panels: vec![
             Panel {
-                title: Some("nucleator states (dashed: ± 1 sd)".into()),
+                title: Some("nucleator states (dashed: ± 1 sd, within [0, 1])".into()),
                 x: Axis::linear("time t (s)"),
                 y: Axis::linear("fraction of nucleators"),
                 series: left,
@@ -306,6 +306,14 @@ pub fn s5(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Strin
         caption: Some(format!("Fig. S5, f_s = ∞.\n{}", study.caption(runs))),
     };
     save(dir, "s5", &fig, &table, Vec::new())
+}
+
+/// One edge of a ±1 sd band of fractions (`sign` −1 or +1) over (time, mean, sd) points, cut to
+/// [0, 1]: a fraction's spread over few runs can reach past what a fraction can be.
+fn fraction_band(m: &[(f64, f64, f64)], sign: f64) -> Vec<(f64, f64)> {
+    m.iter()
+        .map(|&(t, mean, sd)| (t, (mean + sign * sd).clamp(0.0, 1.0)))
+        .collect()
 }
 
 /// S6: the Savitzky–Golay velocity against time at several stresses with the v_s window, and
@@ -341,8 +349,9 @@ pub fn s6(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Strin
         left.iter().flat_map(|s| s.points.iter().map(|p| p.1)),
         false,
     ) {
-        left.push(vline(o.window_start, y0, y1, Some("v_s window".into()), 5));
-        left.push(vline(o.window_end, y0, y1, None, 5));
+        // black: the colours from 1 on are the stress levels
+        left.push(vline(o.window_start, y0, y1, Some("v_s window".into()), 0));
+        left.push(vline(o.window_end, y0, y1, None, 0));
     }
     if let Some((y0, y1)) = extent(
         right.iter().flat_map(|s| s.points.iter().map(|p| p.1)),
@@ -353,9 +362,9 @@ pub fn s6(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Strin
             y0,
             y1,
             Some("ρ_s window".into()),
-            5,
+            0,
         ));
-        right.push(vline(t_end, y0, y1, None, 5));
+        right.push(vline(t_end, y0, y1, None, 0));
     }
     let fig = Figure {
         panels: vec![
@@ -521,8 +530,8 @@ pub fn s7(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Strin
     }
     let fig = Figure {
         panels: vec![
-            histogram_panel("(left) η_v of vₛ ∝ σ₀^η", "exponent η_v", ov, &bv),
-            histogram_panel("(right) η_ρ of ρₛ ∝ σ₀^η", "exponent η_ρ", or, &br),
+            histogram_panel("(A) η_v, the exponent of vₛ(σ₀)", "exponent η_v", ov, &bv),
+            histogram_panel("(B) η_ρ, the exponent of ρₛ(σ₀)", "exponent η_ρ", or, &br),
         ],
         columns: 2,
         panel_size: (900, 640),
@@ -623,7 +632,8 @@ pub fn s9(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Strin
         right.iter().flat_map(|s| s.points.iter().map(|p| p.0)),
         false,
     ) {
-        right.push(hline(1.0, t0, t1, Some("σ_d = σ₀".into()), 5));
+        // black: the colours from 1 on are the stress levels
+        right.push(hline(1.0, t0, t1, Some("σ_d = σ₀".into()), 0));
     }
     let ratio = by_stress(runs, |a| {
         a.drag_stress.ratio_mean_in_window.unwrap_or(f64::NAN)
@@ -635,7 +645,7 @@ pub fn s9(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Strin
         "drag ratio σ_d/σ₀",
         vec![
             points("simulations", ratio, 1),
-            hline(1.0, x0, x1, Some("σ_d = σ₀".into()), 5),
+            hline(1.0, x0, x1, Some("σ_d = σ₀".into()), 0),
         ],
     );
     let mut table = Csv::new(&[
@@ -680,4 +690,25 @@ pub fn s9(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Strin
         caption: Some(format!("Fig. S9, f_s = ∞.\n{}", study.caption(runs))),
     };
     save(dir, "s9", &fig, &table, Vec::new())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fraction_band;
+
+    /// Three runs with AA fractions 1, 1, 0 have mean 2/3 and sd 0.47: the band's upper edge
+    /// would be 1.14 and its lower one at another time −0.14; both are cut to [0, 1].
+    #[test]
+    fn fraction_bands_stay_within_zero_and_one() {
+        let sd = (2.0f64 / 9.0).sqrt();
+        let m = [(0.1, 2.0 / 3.0, sd), (0.2, 1.0 / 3.0, sd), (0.3, 0.5, 0.1)];
+        assert_eq!(
+            fraction_band(&m, 1.0),
+            vec![(0.1, 1.0), (0.2, 1.0 / 3.0 + sd), (0.3, 0.6)]
+        );
+        assert_eq!(
+            fraction_band(&m, -1.0),
+            vec![(0.1, 2.0 / 3.0 - sd), (0.2, 0.0), (0.3, 0.4)]
+        );
+    }
 }
