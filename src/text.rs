@@ -17,6 +17,27 @@ pub fn shown_value(v: &toml::Value) -> String {
     shorten(&v.to_string(), VALUE_CHARS)
 }
 
+/// An integer exponent in Unicode superscripts (`-3` → `⁻³`), as figure labels write powers.
+pub fn superscript(exponent: i32) -> String {
+    exponent
+        .to_string()
+        .chars()
+        .map(|c| match c {
+            '-' => '⁻',
+            '0' => '⁰',
+            '1' => '¹',
+            '2' => '²',
+            '3' => '³',
+            '4' => '⁴',
+            '5' => '⁵',
+            '6' => '⁶',
+            '7' => '⁷',
+            '8' => '⁸',
+            _ => '⁹',
+        })
+        .collect()
+}
+
 /// A text file the user wrote (a scene, a sweep file), read whole. The error is the reason
 /// alone (the caller names the file): the I/O error, or where the file stops being UTF-8.
 pub fn read_text(path: &std::path::Path) -> Result<String, String> {
@@ -102,6 +123,14 @@ mod tests {
         assert_eq!(edit_distance("kitten", "sitting"), 3);
         assert_eq!(edit_distance("", "abc"), 3);
         assert_eq!(edit_distance("σσ", "σ"), 1);
+    }
+
+    #[test]
+    fn exponents_in_superscripts() {
+        assert_eq!(superscript(-3), "⁻³");
+        assert_eq!(superscript(0), "⁰");
+        assert_eq!(superscript(1234567890), "¹²³⁴⁵⁶⁷⁸⁹⁰");
+        assert_eq!(superscript(i32::MIN), "⁻²¹⁴⁷⁴⁸³⁶⁴⁸");
     }
 
     #[test]

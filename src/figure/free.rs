@@ -214,7 +214,7 @@ pub fn fig3(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Str
         "height h (µm)",
         |a| &a.height_fit.fit,
         v_d,
-        "v_d (µm s^-7/9)",
+        "v_d (µm s⁻⁷ᐟ⁹)",
         (5.0 / 9.0, "5/9"),
     )?;
     let beta = mean_exponent(runs, |a| (a.height_exponent, a.height_exponent_ci));
@@ -252,7 +252,7 @@ pub fn s12(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Stri
         "density ρ (µm⁻²)",
         |a| &a.density_fit.fit,
         rho_d,
-        "ρ_d (µm⁻² s^-2/9)",
+        "ρ_d (µm⁻² s⁻²ᐟ⁹)",
         (4.0 / 9.0, "4/9"),
     )?;
     w.comparisons = vec![Comparison {

@@ -307,7 +307,7 @@ pub fn spread(levels: &[f64], n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// A number for a legend: 3 significant digits.
+/// A number for a legend: 3 significant digits; powers of ten in superscripts (5.45×10⁻³).
 pub fn num(v: f64) -> String {
     if !v.is_finite() {
         return "–".into();
@@ -324,6 +324,24 @@ pub fn num(v: f64) -> String {
             s
         }
     } else {
-        format!("{v:.2e}")
+        let s = format!("{v:.2e}");
+        match s.split_once('e').map(|(m, e)| (m, e.parse::<i32>())) {
+            Some((m, Ok(e))) => format!("{m}×10{}", crate::text::superscript(e)),
+            _ => s,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::num;
+
+    #[test]
+    fn legend_numbers_write_powers_of_ten_in_superscripts() {
+        assert_eq!(num(0.00545), "5.45×10⁻³");
+        assert_eq!(num(-2.0e5), "-2.00×10⁵");
+        assert_eq!(num(636.6), "637");
+        assert_eq!(num(0.05), "0.05");
+        assert_eq!(num(f64::NAN), "–");
     }
 }

@@ -193,7 +193,7 @@ pub fn fig4(dir: &Path, study: &Study, runs: &[StudyRun]) -> Result<Written, Str
             Panel {
                 title: Some("(B) rescaled by entanglement theory".into()),
                 x: Axis::log("f_s/σ₀ (µm²)"),
-                y: Axis::linear("vₛ·σ₀^(2/7) (µm s⁻¹ Pa^(2/7))"),
+                y: Axis::linear("vₛ·σ₀²ᐟ⁷ (µm s⁻¹ Pa²ᐟ⁷)"),
                 series: b,
             },
         ],

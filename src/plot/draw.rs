@@ -105,50 +105,84 @@ fn draw_panel<DB: DrawingBackend>(
     );
     let corner = legend_corner(p, xr, yr, legend_extent(p, plot_px, s));
     let lin = |r: (f64, f64)| r.0..r.1;
-    let log = |r: (f64, f64)| {
-        let (bold, light) = log_ticks(r);
+    // tick labels along each axis: as wide as their characters on x, one line high on y
+    let label_font = TICK_FONT * s;
+    let log = |r: (f64, f64), axis_px: f64, horizontal: bool| {
+        let (bold, light) = log_ticks(r, axis_px, |v| {
+            if horizontal {
+                tick(v).chars().count() as f64 * DIGIT_EM * label_font
+            } else {
+                label_font
+            }
+        });
         (r.0..r.1)
             .log_scale()
             .with_key_points(bold)
             .with_light_points(light)
     };
+    let (logx, logy) = (|| log(xr, plot_px.0, true), || log(yr, plot_px.1, false));
     match (p.x.log, p.y.log) {
         (false, false) => chart(p, area, s, corner, lin(xr), lin(yr)),
-        (true, false) => chart(p, area, s, corner, log(xr), lin(yr)),
-        (false, true) => chart(p, area, s, corner, lin(xr), log(yr)),
-        (true, true) => chart(p, area, s, corner, log(xr), log(yr)),
+        (true, false) => chart(p, area, s, corner, logx(), lin(yr)),
+        (false, true) => chart(p, area, s, corner, lin(xr), logy()),
+        (true, true) => chart(p, area, s, corner, logx(), logy()),
     }
 }
 
-/// Ticks of a log axis over `r`: labelled ticks at every integer mantissa when the axis spans
-/// about a decade, at 1, 2, 5 up to 2.5 decades, at the powers of ten beyond; unlabelled
-/// minor ticks at every integer mantissa.
-fn log_ticks(r: (f64, f64)) -> (Vec<f64>, Vec<f64>) {
+/// Ticks of a log axis over `r`, drawn `axis_px` pixels long, whose label at v takes
+/// `label_px(v)` pixels along the axis. Labels are proposed at every integer mantissa when the
+/// axis spans about a decade, at 1, 2, 5 up to 2.5 decades, at the powers of ten beyond; a
+/// proposed label is drawn only where it keeps clear of those drawn before it (powers of ten
+/// first, then 2 and 5, then the others, so that 100 wins over 90), otherwise its tick is a
+/// minor one. Unlabelled minor ticks stand at every other integer mantissa.
+fn log_ticks(r: (f64, f64), axis_px: f64, label_px: impl Fn(f64) -> f64) -> (Vec<f64>, Vec<f64>) {
     let decades = (r.1 / r.0).log10();
-    let labelled: &[f64] = if decades <= 1.2 {
-        &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]
+    let labelled: &[u32] = if decades <= 1.2 {
+        &[1, 2, 3, 4, 5, 6, 7, 8, 9]
     } else if decades <= 2.5 {
-        &[1.0, 2.0, 5.0]
+        &[1, 2, 5]
     } else {
-        &[1.0]
+        &[1]
     };
     let (k0, k1) = (r.0.log10().floor() as i32, r.1.log10().ceil() as i32);
-    let mut bold = Vec::new();
+    let mut proposed = Vec::new();
     let mut light = Vec::new();
     for k in k0..=k1 {
-        for m in 1..=9 {
+        for m in 1..=9u32 {
             // 3 significant digits, so ticks print exactly (2e-5, not 2.0000000000000002e-5)
             let v: f64 = format!("{m}e{k}").parse().expect("a number");
             if v < r.0 || v > r.1 {
                 continue;
             }
-            if labelled.contains(&(m as f64)) {
-                bold.push(v);
+            if labelled.contains(&m) {
+                proposed.push((m, v));
             } else if decades <= 6.0 {
                 light.push(v);
             }
         }
     }
+    let rank = |m: u32| match m {
+        1 => 0,
+        2 | 5 => 1,
+        _ => 2,
+    };
+    proposed.sort_by_key(|&(m, _)| rank(m));
+    let at = |v: f64| (v / r.0).log10() / decades * axis_px;
+    // clear space between two labels: a third of the smaller one's extent
+    let clear = |u: f64, v: f64| {
+        let (a, b) = (label_px(u), label_px(v));
+        (at(u) - at(v)).abs() >= (a + b) / 2.0 + a.min(b) / 3.0
+    };
+    let mut bold: Vec<f64> = Vec::new();
+    for (_, v) in proposed {
+        if bold.iter().all(|&u| clear(u, v)) {
+            bold.push(v);
+        } else if decades <= 6.0 {
+            light.push(v);
+        }
+    }
+    bold.sort_by(f64::total_cmp);
+    light.sort_by(f64::total_cmp);
     (bold, light)
 }
 
@@ -289,22 +323,19 @@ fn tick(v: f64) -> String {
         return s;
     }
     let m = (mant * 100.0).round() / 100.0;
-    let exp: String = format!("{}", k as i32)
-        .chars()
-        .map(|c| match c {
-            '-' => '⁻',
-            d => "⁰¹²³⁴⁵⁶⁷⁸⁹"
-                .chars()
-                .nth(d as usize - '0' as usize)
-                .unwrap_or(d),
-        })
-        .collect();
+    let exp = crate::text::superscript(k as i32);
     if m == 1.0 {
         format!("10{exp}")
     } else {
         format!("{m}×10{exp}")
     }
 }
+
+/// Size of the tick labels (px at scale 1).
+const TICK_FONT: f64 = 20.0;
+
+/// Advance of a digit of DejaVu Sans, in em (1303/2048).
+const DIGIT_EM: f64 = 0.64;
 
 /// Points above which a line is drawn segment by segment (see `chart`).
 const DENSE_LINE: usize = 64;
@@ -342,7 +373,7 @@ where
         .x_desc(p.x.label.as_str())
         .y_desc(p.y.label.as_str())
         .axis_desc_style((FAMILY, 24.0 * s).into_font())
-        .label_style((FAMILY, 20.0 * s).into_font())
+        .label_style((FAMILY, TICK_FONT * s).into_font())
         .x_label_formatter(&xf)
         .y_label_formatter(&yf)
         .x_labels(if xlog { 40 } else { 7 })
@@ -513,12 +544,36 @@ mod tests {
 
     #[test]
     fn log_ticks_label_more_mantissas_on_short_axes() {
-        let (bold, light) = log_ticks((17.0, 2000.0));
+        // on a long axis every proposed label fits
+        let wide = |v: f64| tick(v).chars().count() as f64 * 12.8;
+        let (bold, light) = log_ticks((17.0, 2000.0), 1e4, wide);
         assert_eq!(bold, vec![20.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0]);
         assert!(light.contains(&30.0) && light.contains(&900.0) && !light.contains(&10.0));
-        let (bold, _) = log_ticks((0.08, 0.3));
+        let (bold, _) = log_ticks((0.08, 0.3), 1e4, wide);
         assert_eq!(bold, vec![0.08, 0.09, 0.1, 0.2, 0.3]);
-        let (bold, _) = log_ticks((1e-3, 1e3));
+        let (bold, _) = log_ticks((1e-3, 1e3), 1e4, wide);
         assert_eq!(bold, vec![1e-3, 1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3]);
+    }
+
+    /// Fig. 2 at the smoke scale: σ₀ from 20 to 200 Pa across a panel 760 px wide printed
+    /// "90100"; the label at 90 gives way to 100, and no two labels drawn overlap.
+    #[test]
+    fn log_tick_labels_do_not_overlap() {
+        let wide = |v: f64| tick(v).chars().count() as f64 * 12.8;
+        let r = (17.3, 231.0);
+        let (bold, light) = log_ticks(r, 760.0, wide);
+        assert!(bold.contains(&100.0) && bold.contains(&20.0) && bold.contains(&200.0));
+        assert!(!bold.contains(&90.0) && light.contains(&90.0), "{bold:?}");
+        let at = |v: f64| (v / r.0).log10() / (r.1 / r.0).log10() * 760.0;
+        for w in bold.windows(2) {
+            let gap = at(w[1]) - at(w[0]) - (wide(w[0]) + wide(w[1])) / 2.0;
+            assert!(gap > 0.0, "labels {} and {} overlap: {bold:?}", w[0], w[1]);
+        }
+        // every integer mantissa keeps its tick, labelled or not
+        assert_eq!(
+            bold.len() + light.len(),
+            10,
+            "20 to 90, 100, 200: {bold:?} {light:?}"
+        );
     }
 }
