@@ -770,6 +770,12 @@ fn errors_point_at_the_argument_to_change() {
         ],
     );
     assert_eq!(std::fs::read_to_string(&afile).unwrap(), "not a folder\n");
+    // a sweep file that is not there
+    let missing = tmp.join("missing.toml");
+    assert_one_line_error(
+        &actinet(&["sweep", missing.to_str().unwrap(), "--out", e]),
+        &["missing.toml: cannot read the sweep file: No such file"],
+    );
 
     // `--set` with an unknown key blames the argument and suggests the key
     for cmd in ["check", "run"] {

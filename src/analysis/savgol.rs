@@ -41,12 +41,22 @@ impl SavitzkyGolay {
     /// Checks the settings against a series of `n` samples.
     pub fn check(&self, n: usize) -> Result<(), AnalysisError> {
         let width = 2 * self.half_window + 1;
-        if self.half_window == 0 || self.order >= width {
+        if self.half_window == 0 {
+            return Err(AnalysisError::Option {
+                option: "--sg-half-window".into(),
+                value: "0".into(),
+                allowed: format!(
+                    "must be at least 1, and more than half the order (--sg-order {})",
+                    self.order
+                ),
+            });
+        }
+        if self.order >= width {
             return Err(AnalysisError::Option {
                 option: "--sg-order".into(),
                 value: self.order.to_string(),
                 allowed: format!(
-                    "must be below 2·half_window + 1 = {width}, with half_window ≥ 1 (--sg-half-window {})",
+                    "must be below 2·half_window + 1 = {width} (--sg-half-window {})",
                     self.half_window
                 ),
             });
@@ -221,6 +231,20 @@ mod tests {
         }
         .apply(&t, &t)
         .unwrap_err();
-        assert!(err.to_string().contains("--sg-order"), "{err}");
+        assert!(
+            err.to_string().starts_with("--sg-order = 5: must be below"),
+            "{err}"
+        );
+        let err = SavitzkyGolay {
+            half_window: 0,
+            order: 3,
+        }
+        .apply(&t, &t)
+        .unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("--sg-half-window = 0: must be at least 1"),
+            "{err}"
+        );
     }
 }

@@ -62,7 +62,9 @@ fn replace(
         let path = p.to_path_buf();
         move |source| WriteError { path, source }
     };
-    let mut w = BufWriter::new(File::create(tmp).map_err(failed(tmp))?);
+    // a temporary file that cannot be made is the target's error (its folder is missing,
+    // read-only, ...): the user knows the target, not the temporary name
+    let mut w = BufWriter::new(File::create(tmp).map_err(failed(path))?);
     // a write or a rename that fails leaves no temporary file behind
     let clean = |e| {
         let _ = std::fs::remove_file(tmp);
@@ -120,7 +122,10 @@ mod tests {
         let d = scratch("missing");
         let target = d.join("no/such/folder/state.json");
         let err = write_atomic(&target, b"x").unwrap_err().to_string();
-        assert!(err.contains("state.json.tmp"), "{err}");
+        assert!(
+            err.ends_with("folder/state.json: No such file or directory (os error 2)"),
+            "{err}"
+        );
         assert!(!target.exists());
         std::fs::remove_dir_all(&d).unwrap();
     }

@@ -34,7 +34,7 @@ impl SweepSpec {
         let file = path.display().to_string();
         let text = crate::text::read_text(path).map_err(|reason| SweepError::Io {
             path: file.clone(),
-            reason,
+            reason: format!("cannot read the sweep file: {reason}"),
         })?;
         let base = path.parent().unwrap_or(Path::new(""));
         Self::from_toml_str(&text, &file, base)
