@@ -143,8 +143,7 @@ mod tests {
         let mut v = vec![0.0; 200_001];
         fill_gaussian(&mut r, &mut v);
         let n = v.len() as f64;
-        let mean = v.iter().sum::<f64>() / n;
-        let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n;
+        let (mean, var) = crate::stats::mean_variance(&v, crate::stats::Spread::Population);
         // 5 standard errors
         assert!(mean.abs() < 5.0 / n.sqrt(), "mean {mean}");
         assert!((var - 1.0).abs() < 5.0 * (2.0 / n).sqrt(), "var {var}");
