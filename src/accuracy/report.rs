@@ -337,7 +337,7 @@ pub fn markdown(
             },
             r.cost.cpu_per_sim_s(),
             r.cost.us_per_vertex_step(),
-            r.status.chars().take(90).collect::<String>()
+            crate::text::shorten(&r.status, 90)
         );
     }
     o
