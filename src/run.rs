@@ -55,7 +55,7 @@ impl Outputs {
             return Ok(Err(e));
         }
         self.series.write(&o)?;
-        sim.begin_sample_window();
+        sim.close_sample_window();
         if let Some(p) = self.positions.as_mut() {
             p.write(sim.time(), &sim.world)?;
         }

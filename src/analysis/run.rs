@@ -5,6 +5,8 @@
 //! * v_s: mean of v(t) over the velocity window (5–7 s); ρ_s: mean density over the last
 //!   second of the run (Fig. S6);
 //! * drag stress σ_d(t) = Γ(t)·v(t)/S and σ_d/σ0 (Fig. S9);
+//! * the load the network felt over the velocity window: the mean of `lid_stress_mean`, beside
+//!   σ0;
 //! * h = A·t^β and ρ = B·t^γ fitted in log–log space over the fit window (default from 1 s to
 //!   the end of the run), with 95 % Student-t intervals and the paper's bootstrap (300
 //!   half-samples without replacement, seeded by the run's seed).
@@ -117,6 +119,9 @@ pub struct Analysis {
     /// ρ = B·t^γ over the same window.
     pub density_fit: TimeFit,
     pub drag_stress: DragStress,
+    /// Mean over the velocity window of `lid_stress_mean`, the load the network felt (Pa);
+    /// null for runs written without that column.
+    pub applied_stress: Option<WindowMean>,
 }
 
 /// Velocity v(t) (µm/s) from `h(t)` by the Savitzky–Golay derivative.
@@ -206,6 +211,17 @@ pub fn analyze_run(dir: &Path, opts: &AnalysisOptions) -> Result<Analysis, Analy
     let in_window = |i: &usize| t[*i] >= opts.window_start && t[*i] <= opts.window_end;
     let idx: Vec<usize> = (0..t.len()).filter(in_window).collect();
     let mean_in_window = idx.iter().map(|&i| sd[i]).sum::<f64>() / idx.len() as f64;
+    let applied_stress = match ts.column("lid_stress_mean") {
+        Ok(felt) => Some(window_mean(
+            t,
+            felt,
+            opts.window_start,
+            opts.window_end,
+            "the applied load",
+            "--window-start/--window-end",
+        )?),
+        Err(_) => None,
+    };
     let s0 = stress.filter(|s| *s > 0.0);
     let drag_stress = DragStress {
         mean_in_window,
@@ -233,6 +249,7 @@ pub fn analyze_run(dir: &Path, opts: &AnalysisOptions) -> Result<Analysis, Analy
         height_fit,
         density_fit,
         drag_stress,
+        applied_stress,
     })
 }
 
@@ -329,6 +346,20 @@ impl Analysis {
             format!("{:.4}", self.density_fit.fit.exponent),
             format!("95% CI {}", ci(self.density_fit.fit.exponent_ci)),
         );
+        if let Some(a) = &self.applied_stress {
+            let against = match self.stress.filter(|s| *s > 0.0) {
+                Some(s0) => format!(", {:.4} of σ0 = {s0} Pa", a.mean / s0),
+                None => String::new(),
+            };
+            row(
+                "applied load σ_top (Pa)",
+                format!("{:.3}", a.mean),
+                format!(
+                    "mean of lid_stress_mean over [{}, {}] s, sd {:.3}{against}",
+                    a.start, a.end, a.sd
+                ),
+            );
+        }
         row(
             "drag stress σ_d (Pa)",
             format!("{:.3}", self.drag_stress.mean_in_window),

@@ -71,6 +71,10 @@ pub struct SampleWindow {
     pub bottom_stress: f64,
     /// Crossings.
     pub crossings: u64,
+    /// Its row is written: the next step starts a new interval (until then the observables
+    /// still show this one's means).
+    #[serde(default)]
+    pub closed: bool,
 }
 
 /// Health and cost counters over the whole run (reported in `summary.json`).
@@ -308,9 +312,10 @@ impl Simulation {
         self.window
     }
 
-    /// Starts a new sample interval (after its row of `timeseries.csv` is written).
-    pub fn begin_sample_window(&mut self) {
-        self.window = SampleWindow::default();
+    /// Closes the sample interval under way (its row of `timeseries.csv` is written): the next
+    /// step starts a new one.
+    pub fn close_sample_window(&mut self) {
+        self.window.closed = true;
     }
 
     /// The constants the next step's mechanics will use (the walls at the current lid height),
@@ -338,6 +343,9 @@ impl Simulation {
 
     /// Advances the state by one time step.
     pub fn step(&mut self) -> Result<StepReport, NumericsError> {
+        if self.window.closed {
+            self.window = SampleWindow::default();
+        }
         self.constants.walls = self.walls();
         let time = self.time();
         if nucleation::step(&mut self.world, &self.scene, time, &mut self.bottom) {

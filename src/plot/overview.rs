@@ -34,10 +34,16 @@ pub fn overview_figure(dir: &Path) -> Result<Figure, PlotError> {
     let scene: Option<toml::Table> = std::fs::read_to_string(dir.join("scene.toml"))
         .ok()
         .and_then(|s| s.parse().ok());
+    // the load the network felt, averaged over each sample interval (runs written before the
+    // column existed show the instant of each sample)
+    let (stress_column, stress_label) = match ts.column("lid_stress_mean") {
+        Ok(_) => ("lid_stress_mean", "σ_top (mean over each sample interval)"),
+        Err(_) => ("lid_stress", "σ_top (measured)"),
+    };
     let mut stress = panel(
         "(D) stress on the lid",
         "lid stress σ_top (Pa)",
-        col("lid_stress")?,
+        col(stress_column)?,
     );
     let target = scene
         .as_ref()
@@ -45,7 +51,7 @@ pub fn overview_figure(dir: &Path) -> Result<Figure, PlotError> {
     // the target stress as a dashed line (not at σ0 = 0, where it would hide the axis)
     let target = target.filter(|s0| *s0 > 0.0);
     if let (Some(s0), Some(&t0), Some(&t1)) = (target, t.first(), t.last()) {
-        stress.series[0].label = Some("σ_top (measured)".into());
+        stress.series[0].label = Some(stress_label.into());
         stress.series.push(Series {
             label: Some(format!("target σ₀ = {s0} Pa")),
             points: vec![(t0, s0), (t1, s0)],
