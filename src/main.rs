@@ -90,6 +90,17 @@ enum Command {
         /// Run only these observable families (lid, ratchet, stall, drag, bending, network).
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
+        /// Instead, the network study: the reference scene at R = 0.2 µm for 3.5 s at 127.3 and
+        /// 1273.2 Pa, one solver setting changed at a time (about 2.5 min per run on one core;
+        /// 20 runs per seed); resumes, skipping finished runs [default --out: accuracy/network].
+        #[arg(long, conflicts_with_all = ["quick", "only"])]
+        network: bool,
+        /// --network: seeds per setting and stress.
+        #[arg(long, default_value_t = 3, requires = "network", value_parser = clap::value_parser!(u64).range(1..=1000))]
+        seeds: u64,
+        /// --network: runs at a time.
+        #[arg(long, default_value_t = 1, requires = "network", value_parser = clap::value_parser!(u64).range(1..=256))]
+        jobs: u64,
     },
     /// Regenerate a figure of the paper (sweep, analysis, PNG + SVG + CSV); see docs/figures.md.
     Figure(actinet::figure::cli::FigureArgs),
@@ -115,9 +126,16 @@ fn execute(cmd: Command) -> Result<(), String> {
         Command::Analyze(a) => actinet::analysis::cli::analyze_command(a),
         Command::Plot(a) => actinet::plot::cli::plot_command(a),
         Command::Export(a) => actinet::export::cli::export_command(a),
-        Command::Accuracy { quick, out, only } => {
-            actinet::accuracy::command(quick, &only, out.as_deref())
-        }
+        Command::Accuracy {
+            network: true,
+            seeds,
+            jobs,
+            out,
+            ..
+        } => actinet::accuracy::network_command(seeds, jobs as usize, out.as_deref()),
+        Command::Accuracy {
+            quick, out, only, ..
+        } => actinet::accuracy::command(quick, &only, out.as_deref()),
         Command::Figure(a) => actinet::figure::cli::figure_command(a),
         Command::Reproduce(a) => actinet::figure::cli::reproduce_command(a),
         Command::Check { scene, set } => {

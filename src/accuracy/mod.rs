@@ -10,6 +10,7 @@
 
 pub mod limits;
 pub mod network;
+pub mod network_study;
 pub mod report;
 pub mod sections;
 pub mod single;
@@ -66,6 +67,23 @@ pub fn run_study(
 
 /// Where the full study is shipped (and written by default), relative to the repository root.
 pub const SHIPPED_DIR: &str = "accuracy";
+
+/// Where `--network` writes by default (its runs under `runs/`, kept in git as they land).
+pub const NETWORK_DIR: &str = "accuracy/network";
+
+/// `actinet accuracy --network [--seeds N] [--jobs N] [--out DIR]`: the network study of
+/// [`network_study`], resumed where it stopped; `DIR` is [`NETWORK_DIR`] by default.
+pub fn network_command(seeds: u64, jobs: usize, out: Option<&Path>) -> Result<(), String> {
+    let out = out.unwrap_or(Path::new(NETWORK_DIR));
+    let started = Instant::now();
+    network_study::run_network_study(out, seeds, jobs, &|line| eprintln!("actinet: {line}"))?;
+    eprintln!(
+        "actinet: network study in {:.0} s -> {}",
+        started.elapsed().as_secs_f64(),
+        out.join("network.md").display()
+    );
+    Ok(())
+}
 
 /// Where `--quick` writes by default: never over the shipped study.
 pub const QUICK_DIR: &str = "target/accuracy-quick";
