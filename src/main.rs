@@ -93,8 +93,12 @@ enum Command {
         /// Instead, the network study: the reference scene at R = 0.2 µm for 3.5 s at 127.3 and
         /// 1273.2 Pa, one solver setting changed at a time (about 2.5 min per run on one core;
         /// 20 runs per seed); resumes, skipping finished runs [default --out: accuracy/network].
-        #[arg(long, conflicts_with_all = ["quick", "only"])]
+        #[arg(long, conflicts_with_all = ["quick", "only", "shape"])]
         network: bool,
+        /// Instead, the thermal shape of a free filament (⟨R²⟩ against the discrete worm-like
+        /// chain) at six time steps [default --out: accuracy/shape].
+        #[arg(long, conflicts_with_all = ["quick", "only"])]
+        shape: bool,
         /// --network: seeds per setting and stress.
         #[arg(long, default_value_t = 3, requires = "network", value_parser = clap::value_parser!(u64).range(1..=1000))]
         seeds: u64,
@@ -133,6 +137,9 @@ fn execute(cmd: Command) -> Result<(), String> {
             out,
             ..
         } => actinet::accuracy::network_command(seeds, jobs as usize, out.as_deref()),
+        Command::Accuracy {
+            shape: true, out, ..
+        } => actinet::accuracy::shape_command(out.as_deref()),
         Command::Accuracy {
             quick, out, only, ..
         } => actinet::accuracy::command(quick, &only, out.as_deref()),

@@ -13,6 +13,7 @@ pub mod network;
 pub mod network_study;
 pub mod report;
 pub mod sections;
+pub mod shape_study;
 pub mod single;
 pub mod stats;
 pub mod study;
@@ -81,6 +82,23 @@ pub fn network_command(seeds: u64, jobs: usize, out: Option<&Path>) -> Result<()
         "actinet: network study in {:.0} s -> {}",
         started.elapsed().as_secs_f64(),
         out.join("network.md").display()
+    );
+    Ok(())
+}
+
+/// Where `--shape` writes by default.
+pub const SHAPE_DIR: &str = "accuracy/shape";
+
+/// `actinet accuracy --shape [--out DIR]`: the free filament's ⟨R²⟩ against dt
+/// ([`shape_study`]); `DIR` is [`SHAPE_DIR`] by default.
+pub fn shape_command(out: Option<&Path>) -> Result<(), String> {
+    let out = out.unwrap_or(Path::new(SHAPE_DIR));
+    let started = Instant::now();
+    shape_study::run_shape_study(out, &|line| eprintln!("actinet: {line}"))?;
+    eprintln!(
+        "actinet: shape study in {:.0} s -> {}",
+        started.elapsed().as_secs_f64(),
+        out.join("shape.md").display()
     );
     Ok(())
 }
