@@ -102,6 +102,9 @@ enum Command {
         /// --network: seeds per setting and stress.
         #[arg(long, default_value_t = 3, requires = "network", value_parser = clap::value_parser!(u64).range(1..=1000))]
         seeds: u64,
+        /// --network: run nothing, write the report from the runs completed so far.
+        #[arg(long, requires = "network")]
+        collect: bool,
         /// --network: runs at a time.
         #[arg(long, default_value_t = 1, requires = "network", value_parser = clap::value_parser!(u64).range(1..=256))]
         jobs: u64,
@@ -134,9 +137,10 @@ fn execute(cmd: Command) -> Result<(), String> {
             network: true,
             seeds,
             jobs,
+            collect,
             out,
             ..
-        } => actinet::accuracy::network_command(seeds, jobs as usize, out.as_deref()),
+        } => actinet::accuracy::network_command(seeds, jobs as usize, collect, out.as_deref()),
         Command::Accuracy {
             shape: true, out, ..
         } => actinet::accuracy::shape_command(out.as_deref()),

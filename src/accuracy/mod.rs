@@ -72,12 +72,20 @@ pub const SHIPPED_DIR: &str = "accuracy";
 /// Where `--network` writes by default (its runs under `runs/`, kept in git as they land).
 pub const NETWORK_DIR: &str = "accuracy/network";
 
-/// `actinet accuracy --network [--seeds N] [--jobs N] [--out DIR]`: the network study of
-/// [`network_study`], resumed where it stopped; `DIR` is [`NETWORK_DIR`] by default.
-pub fn network_command(seeds: u64, jobs: usize, out: Option<&Path>) -> Result<(), String> {
+/// `actinet accuracy --network [--seeds N] [--jobs N] [--collect] [--out DIR]`: the network
+/// study of [`network_study`], resumed where it stopped (or, with `collect`, only its report
+/// from the runs completed so far); `DIR` is [`NETWORK_DIR`] by default.
+pub fn network_command(
+    seeds: u64,
+    jobs: usize,
+    collect: bool,
+    out: Option<&Path>,
+) -> Result<(), String> {
     let out = out.unwrap_or(Path::new(NETWORK_DIR));
     let started = Instant::now();
-    network_study::run_network_study(out, seeds, jobs, &|line| eprintln!("actinet: {line}"))?;
+    network_study::run_network_study(out, seeds, jobs, collect, &|line| {
+        eprintln!("actinet: {line}")
+    })?;
     eprintln!(
         "actinet: network study in {:.0} s -> {}",
         started.elapsed().as_secs_f64(),

@@ -170,23 +170,33 @@ fn mean_se(x: &[f64]) -> (f64, f64) {
     (m, (var / x.len() as f64).sqrt())
 }
 
-/// Runs the study into `out` (the runs not yet completed, `jobs` at a time) with `seeds`
-/// seeds per setting and stress, then writes `network.csv` and `network.md` there from every
-/// completed run. `progress` receives a line per run.
+/// Runs the study into `out` (the runs not yet completed, `jobs` at a time; none when
+/// `collect`) with `seeds` seeds per setting and stress, writing `network.csv` and
+/// `network.md` there from every completed run after each run and at the end. `progress`
+/// receives a line per run.
 pub fn run_network_study(
     out: &Path,
     seeds: u64,
     jobs: usize,
+    collect: bool,
     progress: &(dyn Fn(String) + Sync),
 ) -> Result<(), String> {
     let all = plans(out, seeds);
-    let pending: Vec<&Plan> = all.iter().filter(|p| !completed(&p.dir)).collect();
-    progress(format!(
-        "{} runs, {} completed, {} to run ({jobs} at a time)",
-        all.len(),
-        all.len() - pending.len(),
-        pending.len()
-    ));
+    let pending: Vec<&Plan> = match collect {
+        true => Vec::new(),
+        false => all.iter().filter(|p| !completed(&p.dir)).collect(),
+    };
+    // one report written at a time (they share their temporary files)
+    let reporting = std::sync::Mutex::new(());
+    let done = all.iter().filter(|p| completed(&p.dir)).count();
+    progress(match collect {
+        true => format!("{} runs, {done} completed: the report only", all.len()),
+        false => format!(
+            "{} runs, {done} completed, {} to run ({jobs} at a time)",
+            all.len(),
+            pending.len()
+        ),
+    });
     let one = |p: &Plan| -> Result<(), String> {
         let (scene, warnings) =
             Scene::from_toml_with_overrides(BASE_SCENE, "scenes/piston.toml", &p.overrides)
@@ -197,7 +207,8 @@ pub fn run_network_study(
             "{} Pa, {}, seed {}: {:.0} s",
             p.stress, p.setting, p.seed, s.wall_time_s
         ));
-        Ok(())
+        let _one_at_a_time = reporting.lock().unwrap_or_else(|e| e.into_inner());
+        report(out, &all)
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
@@ -297,6 +308,23 @@ fn report(out: &Path, all: &[Plan]) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// With no completed run the report is the table's header alone, not an error.
+    #[test]
+    fn a_study_without_runs_reports_an_empty_table() {
+        let dir = std::env::temp_dir().join(format!("actinet-netstudy-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        run_network_study(&dir, 1, 1, true, &|_| {}).unwrap();
+        let md = std::fs::read_to_string(dir.join("network.md")).unwrap();
+        assert!(
+            md.trim_end()
+                .ends_with("|---|---|---|---|---|---|---|---|---|---|"),
+            "{md}"
+        );
+        let csv = std::fs::read_to_string(dir.join("network.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     /// Every setting of the study is a valid scene at both stresses, and the plan runs seed
     /// by seed, each run in its own folder.
