@@ -145,6 +145,15 @@ pub fn write(dir: &Path, scale: Scale, rows: &[Row], time: &StudyTime) -> Result
     )
 }
 
+/// The section of `ACCURACY.md` that points to the studies written by their own commands.
+pub const STUDIES_ELSEWHERE: &str = "## Network and thermal-shape studies\n\n\
+     Two studies have their own command and report, beside this file: \
+     [network/network.md](network/network.md) (`actinet accuracy --network`: the reference \
+     scene at R = 0.2 µm, one solver setting changed at a time, with v_s, ρ_s, crossings per \
+     filament-second, the load the network felt over σ0 and the cost; resumable, its runs kept \
+     under `network/runs/`) and [shape/shape.md](shape/shape.md) (`actinet accuracy --shape`: \
+     a free filament's ⟨R²⟩ against the discrete worm-like chain at six time steps).\n\n";
+
 /// Decimals that show a percentage whose standard error is `se` (relative) to its first
 /// significant digit: 1 for SE ≥ 0.1%, up to 4.
 pub fn percent_decimals(se: f64) -> usize {
@@ -255,6 +264,7 @@ pub fn markdown(
     }
     o += "\nOne knob varies at a time; the others stay at the defaults (dt = 5e-4 s, ds = \
           0.03 µm, tolerance 1e-6, 16 contact iterations) unless the family says otherwise.\n\n";
+    o += STUDIES_ELSEWHERE;
     o += "## Observed convergence order in dt\n\n\
           Slope of log|error| against log dt over the rows that finished, are above noise \
           (|e| ≥ 2 SE) and rounding (1e-9), and are in the asymptotic range (|e| < 0.5).\n\n\

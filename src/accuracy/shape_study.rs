@@ -36,6 +36,8 @@ const FILAMENTS: usize = 8;
 const SEEDS: u64 = 2;
 /// The time steps measured (s).
 pub const DTS: [f64; 6] = [1e-4, 2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3];
+/// The accuracy asked of the thermal shape (relative).
+pub const BAND: f64 = 0.02;
 /// Time between samples of R² (s), a multiple of every dt measured.
 const SAMPLE_EVERY_S: f64 = 0.02;
 
@@ -107,6 +109,7 @@ pub fn run_shape_study(out: &Path, progress: &(dyn Fn(String) + Sync)) -> Result
          Error ± standard error over the {} filaments.\n\n| dt (s) | ⟨R²⟩ (µm²) | error |\n|---|---|---|\n",
         FILAMENTS as u64 * SEEDS
     );
+    let mut errors = Vec::new();
     for dt in DTS {
         let mut r2 = Vec::new();
         for seed in 1..=SEEDS {
@@ -120,6 +123,7 @@ pub fn run_shape_study(out: &Path, progress: &(dyn Fn(String) + Sync)) -> Result
             100.0 * e,
             100.0 * e_se
         ));
+        errors.push((dt, e, e_se));
         let _ = writeln!(csv, "{dt},{m},{se},{expected},{e},{e_se}");
         let _ = writeln!(
             md,
@@ -128,9 +132,46 @@ pub fn run_shape_study(out: &Path, progress: &(dyn Fn(String) + Sync)) -> Result
             100.0 * e_se
         );
     }
+    md += &conclusion(&errors);
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     write_atomic(&out.join("shape.csv"), csv.as_bytes()).map_err(|e| e.to_string())?;
     write_atomic(&out.join("shape.md"), md.as_bytes()).map_err(|e| e.to_string())
+}
+
+/// Where the error meets ±[`BAND`], and its dt → 0 limit: the intercept of a least-squares
+/// line through the three smallest time steps' errors (the error is close to linear in dt
+/// there).
+fn conclusion(errors: &[(f64, f64, f64)]) -> String {
+    let within: Vec<String> = errors
+        .iter()
+        .filter(|(_, e, _)| e.abs() <= BAND)
+        .map(|(dt, _, _)| dt.to_string())
+        .collect();
+    let mut o = format!(
+        "\nWithin ±{:.0} %: {}.",
+        100.0 * BAND,
+        if within.is_empty() {
+            "at none of the time steps measured".to_string()
+        } else {
+            format!("at dt = {} s", within.join(", "))
+        }
+    );
+    let mut small: Vec<(f64, f64)> = errors.iter().map(|&(dt, e, _)| (dt, e)).collect();
+    small.sort_by(|a, b| a.0.total_cmp(&b.0));
+    small.truncate(3);
+    let (x, y): (Vec<f64>, Vec<f64>) = small.into_iter().unzip();
+    if let Ok(fit) = crate::analysis::fit::linear_fit(&x, &y) {
+        let _ = write!(
+            o,
+            " A line through the three smallest time steps extrapolates to {:+.2} ± {:.2} % at \
+             dt → 0 (slope {:.1} % per ms): the backward-Euler damping, which vanishes with dt, \
+             is not the whole excess.",
+            100.0 * fit.intercept,
+            100.0 * fit.intercept_se,
+            100.0 * fit.slope * 1e-3
+        );
+    }
+    o + "\n"
 }
 
 #[cfg(test)]
