@@ -348,6 +348,12 @@ fn drive(
     }
     let mut warnings = state.warnings;
     warnings.extend(crate::plot::overview::after_run(dir));
+    if let Some(w) = lid_never_lifted(&sim) {
+        if progress {
+            eprintln!("actinet: warning: {}: {}", w.key, w.message);
+        }
+        warnings.push(w);
+    }
     let memory = state.report_memory.then(peak_memory_mib).flatten();
     let summary = summarise(&sim, failure.as_ref(), wall, memory, warnings);
     summary.write(dir)?;
@@ -393,6 +399,22 @@ fn summarise(
         peak_memory_mib,
         warnings,
     }
+}
+
+/// A warning when the run had a moving lid that never left its floor: the network never
+/// pushed it, so the run holds no growth under load (it needs more time, a wider piston's
+/// nucleation to fill it, or a lower `lid.stress`).
+fn lid_never_lifted(sim: &Simulation) -> Option<Warning> {
+    let c = sim.counters();
+    (c.lid_updates > 0 && c.lid_floor_steps == c.lid_updates).then(|| Warning {
+        key: "lid".into(),
+        message: format!(
+            "the lid never left its floor (piston.initial_height) in {:.3} s: the network \
+             never pushed it, so nothing here is growth under load; run longer \
+             (run.duration) or at a lower lid.stress",
+            sim.time()
+        ),
+    })
 }
 
 /// Peak resident memory of this process (MiB): `VmHWM` of /proc/self/status, on Linux.

@@ -490,3 +490,35 @@ fn a_run_whose_overview_cannot_be_drawn_still_succeeds_with_a_warning() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A run whose lid never left its floor: `analyze` says so in its table and in
+/// `analysis.json` (`lid_on_floor_in_window`), rather than reporting v_s = 0 as growth under
+/// load; the synthetic run above, whose lid rises, does not.
+#[test]
+fn analyze_says_when_the_lid_never_left_its_floor() {
+    let dir = synthetic("floor", 8.0);
+    let ts = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let mut lines = ts.lines();
+    let mut flat = format!("{}\n", lines.next().unwrap());
+    for l in lines {
+        let mut f: Vec<&str> = l.split(',').collect();
+        f[1] = "0.1";
+        flat += &(f.join(",") + "\n");
+    }
+    std::fs::write(
+        dir.join("scene.toml"),
+        "[run]\nseed = 4\n[piston]\nradius = 0.5\ninitial_height = 0.1\n[lid]\nstress = 100.0\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("timeseries.csv"), flat).unwrap();
+    let out = actinet(&["analyze", dir.to_str().unwrap()]);
+    assert_ok(&out);
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("the lid sat on its floor"), "{table}");
+    let a: serde_json::Value = read_json(&dir.join("analysis.json"));
+    assert_eq!(a["lid_on_floor_in_window"], true);
+    let rising = synthetic("rising", 8.0);
+    assert_ok(&actinet(&["analyze", rising.to_str().unwrap()]));
+    let a: serde_json::Value = read_json(&rising.join("analysis.json"));
+    assert_eq!(a["lid_on_floor_in_window"], false);
+}

@@ -221,8 +221,13 @@ fn run_writes_every_file_of_scene_md() {
         );
     }
 
-    // summary.json: wall time, steps, final counts, warnings
+    // summary.json: wall time, steps, final counts, warnings (in 0.05 s the network cannot
+    // reach the lid, and the summary says so)
     let summary = std::fs::read_to_string(out_dir.join("summary.json")).unwrap();
+    assert!(
+        summary.contains("the lid never left its floor"),
+        "no warning that the lid never moved:\n{summary}"
+    );
     for key in [
         "\"wall_time_s\"",
         "\"steps\": 100",

@@ -122,6 +122,9 @@ pub struct Analysis {
     /// Mean over the velocity window of `lid_stress_mean`, the load the network felt (Pa);
     /// null for runs written without that column.
     pub applied_stress: Option<WindowMean>,
+    /// The lid sat on its floor (`piston.initial_height`) at every sample of the velocity
+    /// window: v_s there is not growth under load (the network had not reached the lid).
+    pub lid_on_floor_in_window: bool,
 }
 
 /// Velocity v(t) (µm/s) from `h(t)` by the Savitzky–Golay derivative.
@@ -222,6 +225,8 @@ pub fn analyze_run(dir: &Path, opts: &AnalysisOptions) -> Result<Analysis, Analy
         )?),
         Err(_) => None,
     };
+    let lid_on_floor_in_window =
+        scene.lid.is_some() && idx.iter().all(|&i| h[i] <= piston.initial_height);
     let s0 = stress.filter(|s| *s > 0.0);
     let drag_stress = DragStress {
         mean_in_window,
@@ -250,6 +255,7 @@ pub fn analyze_run(dir: &Path, opts: &AnalysisOptions) -> Result<Analysis, Analy
         density_fit,
         drag_stress,
         applied_stress,
+        lid_on_floor_in_window,
     })
 }
 
@@ -306,6 +312,13 @@ impl Analysis {
         let opt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.4}"));
         let when = |v: Option<f64>| v.map_or("never".to_string(), |v| format!("at t = {v} s"));
         let mut s = String::new();
+        if self.lid_on_floor_in_window {
+            s.push_str(
+                "note: the lid sat on its floor through the whole velocity window: the network had \
+                 not reached it, so v_s = 0 is not growth under load (run longer, or move the \
+                 window with --window-start/--window-end)\n",
+            );
+        }
         let mut row = |k: &str, v: String, note: String| {
             s.push_str(&format!("{k:<26} {v:>14}  {note}\n"));
         };
