@@ -150,13 +150,15 @@ pub struct Candidate {
     pub filament: [u32; 2],
     /// Closest distance at the start of the step (µm), ≥ 2r.
     pub distance: f64,
+    /// The pair's side at the start of the step ([`Separation::side`]).
+    pub side: Vector3<f64>,
 }
 
 impl Candidate {
-    /// The steric contact of this pair (stiffness `k`, contact distance `contact`, side
-    /// `side` at the start of the step), active, with its linearisation still to be made
+    /// The steric contact of this pair (stiffness `k`, contact distance `contact`, the side
+    /// it started the step on), active, with its linearisation still to be made
     /// ([`Coupling::relinearize_steric`]).
-    pub fn contact(&self, k: f64, contact: f64, side: Vector3<f64>) -> Coupling {
+    pub fn contact(&self, k: f64, contact: f64) -> Coupling {
         let [a, b] = self.vertex;
         let [fa, fb] = self.filament;
         Coupling {
@@ -170,7 +172,7 @@ impl Candidate {
             unilateral: true,
             active: true,
             contact,
-            side,
+            side: self.side,
             relinearized: 0,
         }
     }
@@ -342,6 +344,7 @@ impl ContactSearch {
                         vertex: [a0 as u32, b0 as u32],
                         filament: [si.filament, sj.filament],
                         distance: d,
+                        side: sep.side(),
                     });
                     return;
                 }

@@ -56,8 +56,7 @@ impl Crossings {
             if cand.distance > sweep(a) + sweep(b) {
                 continue;
             }
-            let side = cand.separation(start).side();
-            if side != Vector3::zeros() && cand.separation(end).crossed(&side) {
+            if cand.side != Vector3::zeros() && cand.separation(end).crossed(&cand.side) {
                 crossings += 1;
             }
         }
@@ -137,10 +136,12 @@ mod tests {
         }
     }
 
+    /// The pair of [`world`] as a candidate of the search, 12 nm apart with a above b.
     const CANDIDATE: Candidate = Candidate {
         vertex: [0, 2],
         filament: [0, 1],
         distance: 0.012,
+        side: Vector3::new(0.0, 0.0, 1.0),
     };
 
     /// Two one-segment filaments: a along x at height `z`, shifted by `dy` along y, and b

@@ -570,12 +570,11 @@ impl Mechanics {
                 if *joined || cand.distance - reach(a) - reach(b) >= candidates.contact {
                     continue;
                 }
-                let side = cand.separation(&self.start).side();
-                if cand.separation(positions).signed(&side).0 < candidates.contact {
+                if cand.separation(positions).signed(&cand.side).0 < candidates.contact {
                     changed = true;
                     if !last {
                         *joined = true;
-                        let mut cp = cand.contact(candidates.stiffness, candidates.contact, side);
+                        let mut cp = cand.contact(candidates.stiffness, candidates.contact);
                         cp.relinearize_steric(positions, &self.dx, &self.pinned);
                         couplings.push(cp);
                     }
