@@ -278,3 +278,35 @@ fn two_thread_contact_space_solve_is_bit_identical_to_one_thread() {
         "threads = 2 differs from threads = 1"
     );
 }
+
+/// Counting crossings only observes: with `output.crossings = false` a run at 16 contact
+/// iterations (whose search has its margin either way) follows the same trajectory bit for
+/// bit, and its observables differ only in the crossing count, which is absent.
+#[test]
+fn counting_crossings_does_not_change_the_trajectory() {
+    let base = "[run]\nseed = 5\ndt = 0.0005\n\n[piston]\nradius = 0.3\ninitial_height = 0.6\n\n\
+                [filament]\nmax_length = 0.3\ninitial_count = 300\ngrowth_speed = 0\n\
+                depolymerization_speed = 0\n\n[steric]\nstiffness = 5000.0\n";
+    let sim = |counting: bool| {
+        let set = [format!("output.crossings={counting}")];
+        let (scene, _) = Scene::from_toml_with_overrides(base, "count.toml", &set).unwrap();
+        let mut sim = actinet::engine::Simulation::new(scene);
+        for _ in 0..20 {
+            sim.step().unwrap();
+        }
+        sim
+    };
+    let (on, off) = (sim(true), sim(false));
+    assert_eq!(on.world.digest(), off.world.digest());
+    let (a, b) = (on.observables(), off.observables());
+    assert!(a.crossings.is_some() && b.crossings.is_none());
+    assert_eq!(
+        actinet::engine::simulation::Observables {
+            crossings: None,
+            ..a
+        },
+        b
+    );
+    assert!(on.counters().crossings > 0, "the dense scene must cross");
+    assert_eq!(off.counters().crossings, 0);
+}

@@ -45,6 +45,12 @@ impl Table {
                 )));
             }
             for (c, cell) in cells.iter().enumerate() {
+                // an empty cell is a value not measured (`crossings` without
+                // `output.crossings`)
+                if cell.trim().is_empty() {
+                    columns[c].push(f64::NAN);
+                    continue;
+                }
                 let v: f64 = cell.trim().parse().map_err(|_| {
                     AnalysisError::Data(format!(
                         "{name}: row {}, column {}: {cell:?} is not a number",

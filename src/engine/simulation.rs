@@ -56,8 +56,8 @@ pub struct Observables {
     /// Mean σ_bottom over the steps since the last sample (Pa).
     pub bottom_stress_mean: f64,
     /// Steric pairs that passed through each other since the last sample
-    /// ([`super::crossings`]).
-    pub crossings: u64,
+    /// ([`super::crossings`]); `None` without `output.crossings`.
+    pub crossings: Option<u64>,
 }
 
 /// Sums over the steps since the last sample, for the interval columns of `timeseries.csv`.
@@ -116,7 +116,8 @@ pub struct Counters {
     pub nucleator_updates: u64,
     /// Steps at which the AFM moved the lid (0 without `[lid]`).
     pub lid_updates: u64,
-    /// Steric pairs that passed through each other within a step ([`super::crossings`]).
+    /// Steric pairs that passed through each other within a step ([`super::crossings`]); 0
+    /// without `output.crossings`.
     #[serde(default)]
     pub crossings: u64,
 }
@@ -207,7 +208,11 @@ impl Simulation {
             contact: 2.0 * scene.filament.radius,
             // contacts that form within a step join through re-solves, and every pair within
             // reach is checked for crossings
-            margin: steric_margin(&scene),
+            margin: if scene.solver.contact_iterations > 1 || scene.output.crossings {
+                steric_margin(&scene)
+            } else {
+                0.0
+            },
         });
         let branches = scene.nucleators.as_ref().map(|n| BranchConstants {
             link_stiffness: n.link_stiffness,
@@ -389,6 +394,9 @@ impl Simulation {
     /// Counts the steric pairs of the step that passed through each other in its mechanics.
     fn count_crossings(&mut self) {
         let Some(st) = &self.steric else { return };
+        if !self.scene.output.crossings {
+            return;
+        }
         let n = self.crossings.count(
             self.mechanics.start_positions(),
             &self.world,
@@ -717,7 +725,7 @@ impl Simulation {
                 0 => self.last.bottom_stress,
                 n => self.window.bottom_stress / n as f64,
             },
-            crossings: self.window.crossings,
+            crossings: self.scene.output.crossings.then_some(self.window.crossings),
         }
     }
 }

@@ -133,7 +133,8 @@ impl TimeseriesWriter {
             o.nucleators_branched,
             o.lid_stress_mean,
             o.bottom_stress_mean,
-            o.crossings
+            // empty where crossings are not counted
+            o.crossings.map_or(String::new(), |c| c.to_string())
         )
         .map_err(|e| RunError::output(&a.path, e))?;
         // flushed per row, so a long run can be followed (`tail -f`) and a killed one keeps

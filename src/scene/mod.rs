@@ -375,6 +375,11 @@ pub struct OutputParams {
     pub layers: bool,
     /// δz, height of the slice centred on a segment for its local density (µm).
     pub slice_height: f64,
+    /// Count the steric pairs that pass through each other (`crossings` in `timeseries.csv`
+    /// and `summary.json`). It needs the steric search's margin, which at
+    /// `solver.contact_iterations = 1` is there for the count alone: off, that path is about
+    /// 3× cheaper and the column is left empty.
+    pub crossings: bool,
 }
 
 impl Default for OutputParams {
@@ -383,6 +388,7 @@ impl Default for OutputParams {
             positions: false,
             layers: false,
             slice_height: 0.2,
+            crossings: true,
         }
     }
 }
