@@ -96,7 +96,7 @@ enum Command {
         #[arg(long, conflicts_with_all = ["quick", "only", "shape"])]
         network: bool,
         /// Instead, the thermal shape of a free filament (⟨R²⟩ against the discrete worm-like
-        /// chain) at six time steps [default --out: accuracy/shape].
+        /// chain) at eight time steps [default --out: accuracy/shape].
         #[arg(long, conflicts_with_all = ["quick", "only"])]
         shape: bool,
         /// --network: seeds per setting and stress.

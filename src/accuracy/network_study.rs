@@ -280,7 +280,7 @@ fn report(out: &Path, all: &[Plan]) -> Result<(), String> {
                 }
             };
             let pct = |x: f64, se: f64| {
-                if setting == "defaults" {
+                if setting == "defaults" || !x.is_finite() {
                     "–".to_string()
                 } else if se.is_finite() {
                     format!("{:+.1} ± {:.1} %", 100.0 * x, 100.0 * se)

@@ -152,7 +152,7 @@ pub const STUDIES_ELSEWHERE: &str = "## Network and thermal-shape studies\n\n\
      scene at R = 0.2 µm, one solver setting changed at a time, with v_s, ρ_s, crossings per \
      filament-second, the load the network felt over σ0 and the cost; resumable, its runs kept \
      under `network/runs/`) and [shape/shape.md](shape/shape.md) (`actinet accuracy --shape`: \
-     a free filament's ⟨R²⟩ against the discrete worm-like chain at six time steps).\n\n";
+     a free filament's ⟨R²⟩ against the discrete worm-like chain at eight time steps).\n\n";
 
 /// Decimals that show a percentage whose standard error is `se` (relative) to its first
 /// significant digit: 1 for SE ≥ 0.1%, up to 4.

@@ -35,7 +35,7 @@ const FILAMENTS: usize = 8;
 /// Seeds per time step.
 const SEEDS: u64 = 2;
 /// The time steps measured (s).
-pub const DTS: [f64; 6] = [1e-4, 2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3];
+pub const DTS: [f64; 8] = [2.5e-5, 5e-5, 1e-4, 2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3];
 /// The accuracy asked of the thermal shape (relative).
 pub const BAND: f64 = 0.02;
 /// Time between samples of R² (s), a multiple of every dt measured.
