@@ -9,7 +9,7 @@
 //! cargo run --release --example trajectory_cost -- DIR1 DIR2 ... 10 [KEY=VALUE ...]
 //! ```
 //!
-//! Every `*.json` checkpoint in the folders counts once per step (a step found in two folders
+//! Every `*.actinet` checkpoint in the folders counts once per step (a step found in two folders
 //! is timed once). Prints, per checkpoint, t, N, vertices, wall s per step, µs per
 //! vertex-step, solves and CG iterations per step, then the integrated wall time over the
 //! steps the checkpoints span.
@@ -49,7 +49,7 @@ fn main() -> Result<(), String> {
     for dir in dirs {
         for entry in std::fs::read_dir(dir).map_err(|e| format!("{dir}: {e}"))? {
             let path = entry.map_err(|e| e.to_string())?.path();
-            if path.extension().is_some_and(|e| e == "json") {
+            if path.extension().is_some_and(|e| e == "actinet") {
                 match load(&path)? {
                     Some(state) => files.push((state.world.step, path)),
                     None => eprintln!("{}: not a checkpoint, skipped", path.display()),
@@ -60,7 +60,10 @@ fn main() -> Result<(), String> {
     files.sort();
     files.dedup_by_key(|f| f.0);
     if files.is_empty() {
-        return Err(format!("{}: no checkpoint (*.json) files", dirs.join(", ")));
+        return Err(format!(
+            "{}: no checkpoint (*.actinet) files",
+            dirs.join(", ")
+        ));
     }
     println!("step,t_s,filaments,vertices,s_per_step,us_per_vertex_step,solves_per_step,cg_iterations_per_step");
     let mut points = Vec::new();

@@ -1,5 +1,5 @@
 //! Checkpoints: the complete state of a run, written every `--checkpoint-every` seconds of
-//! simulated time into `checkpoint.json` of the run folder, from which `actinet resume`
+//! simulated time into `checkpoint.actinet` of the run folder, from which `actinet resume`
 //! continues so that the outputs are byte-identical to an uninterrupted run's.
 //!
 //! **What is stored**: the [`World`] (positions, filaments, nucleators, lid, clock, every
@@ -9,7 +9,7 @@
 //! the checkpoint, the wall time so far, the scene warnings and the resolved scene itself.
 //! Everything else the stepper holds is scratch rebuilt within a step.
 //!
-//! **Format** (`checkpoint.json`): a magic line `actinet-checkpoint 1`, a one-line JSON header
+//! **Format** (`checkpoint.actinet`): a magic line `actinet-checkpoint 1`, a one-line JSON header
 //! (`actinet_version`, `scene_hash` = FNV-1a-64 of the resolved scene TOML, `step`,
 //! `body_bytes`, `body_fnv1a`), then the body as JSON. serde_json with `float_roundtrip`
 //! writes every f64 in shortest round-trip form and reads it back to the same bits; the state
@@ -18,7 +18,7 @@
 //! (truncated) or checksum (corrupted), or a scene that differs from the run folder's
 //! `scene.toml`.
 //!
-//! **Atomicity**: the file is written to `checkpoint.json.tmp`, synced and renamed (see
+//! **Atomicity**: the file is written to `checkpoint.actinet.tmp`, synced and renamed (see
 //! [`crate::output::atomic`]), after the output files have been flushed and synced to the
 //! lengths it records; so a kill at any instant leaves either the previous checkpoint or the
 //! new one, and the outputs at least as long as it says. Resume cuts them back to those
@@ -33,7 +33,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// File name of the checkpoint in the run folder.
-pub const FILE: &str = "checkpoint.json";
+pub const FILE: &str = "checkpoint.actinet";
 
 /// First line of every checkpoint (magic and format version).
 pub const MAGIC: &str = "actinet-checkpoint 1";
@@ -194,14 +194,14 @@ fn split_line(bytes: &[u8]) -> Option<(&[u8], &[u8])> {
 }
 
 /// Writes `state` as the checkpoint of `dir`, atomically; with `keep`, also as
-/// `dir/checkpoints/step-NNNNNNNNN.json` (one file per checkpoint, never overwritten by a
+/// `dir/checkpoints/step-NNNNNNNNN.actinet` (one file per checkpoint, never overwritten by a
 /// later one: for restarting from an earlier time or measuring a run's cost along its way).
 pub fn write(dir: &Path, state: &RunState, keep: bool) -> Result<(), RunError> {
     let bytes = encode(state);
     if keep {
         let kept = kept_dir(dir);
         std::fs::create_dir_all(&kept).map_err(|e| RunError::output(&kept, e))?;
-        let file = kept.join(format!("step-{:09}.json", state.world.step));
+        let file = kept.join(format!("step-{:09}.actinet", state.world.step));
         write_atomic(&file, &bytes)?;
     }
     write_atomic(&path(dir), &bytes)
@@ -212,7 +212,7 @@ pub fn kept_dir(dir: &Path) -> PathBuf {
     dir.join("checkpoints")
 }
 
-/// Removes the checkpoints an earlier run kept in `dir` (`step-*.json` in the kept folder,
+/// Removes the checkpoints an earlier run kept in `dir` (`step-*.actinet` in the kept folder,
 /// then the folder if nothing else is in it; anything else there is left alone).
 pub fn remove_kept(dir: &Path) -> Result<(), RunError> {
     let kept = kept_dir(dir);
@@ -224,7 +224,7 @@ pub fn remove_kept(dir: &Path) -> Result<(), RunError> {
     for entry in entries {
         let path = entry.map_err(|e| RunError::output(&kept, e))?.path();
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        if name.starts_with("step-") && (name.ends_with(".json") || name.ends_with(".tmp")) {
+        if name.starts_with("step-") && (name.ends_with(".actinet") || name.ends_with(".tmp")) {
             std::fs::remove_file(&path).map_err(|e| RunError::output(&path, e))?;
         }
     }
@@ -363,7 +363,7 @@ mod tests {
     fn damaged_checkpoints_are_refused() {
         let (_, state) = state_after(20);
         let good = encode(&state);
-        let p = Path::new("run/checkpoint.json");
+        let p = Path::new("run/checkpoint.actinet");
         let err = |b: &[u8]| decode(b, p).unwrap_err().to_string();
 
         assert!(err(b"hello\nworld").contains("not an actinet checkpoint"));
@@ -383,7 +383,7 @@ mod tests {
         assert!(err(other.as_bytes()).contains("written by actinet 0.0.0-other"));
         assert!(err(&good[..30]).contains("torn"));
         for e in [err(truncated), err(&flipped)] {
-            assert!(e.contains("run/checkpoint.json"), "{e}");
+            assert!(e.contains("run/checkpoint.actinet"), "{e}");
         }
     }
 }

@@ -35,10 +35,10 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
-        /// Write checkpoint.json every SECONDS of simulated time (see `actinet resume`).
+        /// Write checkpoint.actinet every SECONDS of simulated time (see `actinet resume`).
         #[arg(long, value_name = "SECONDS")]
         checkpoint_every: Option<f64>,
-        /// Also keep every checkpoint as DIR/checkpoints/step-NNNNNNNNN.json.
+        /// Also keep every checkpoint as DIR/checkpoints/step-NNNNNNNNN.actinet.
         #[arg(long, requires = "checkpoint_every")]
         keep_checkpoints: bool,
     },
@@ -50,7 +50,7 @@ enum Command {
         /// the outputs do not depend on it.
         #[arg(long, value_name = "N")]
         threads: Option<u32>,
-        /// Also keep every checkpoint as DIR/checkpoints/step-NNNNNNNNN.json.
+        /// Also keep every checkpoint as DIR/checkpoints/step-NNNNNNNNN.actinet.
         #[arg(long)]
         keep_checkpoints: bool,
         /// No progress bar.

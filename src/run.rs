@@ -18,7 +18,7 @@ pub struct RunOptions {
     pub progress: bool,
     /// Write a checkpoint every this many seconds of simulated time (`--checkpoint-every`).
     pub checkpoint_every: Option<f64>,
-    /// Also keep every checkpoint as `checkpoints/step-NNNNNNNNN.json` (`--keep-checkpoints`).
+    /// Also keep every checkpoint as `checkpoints/step-NNNNNNNNN.actinet` (`--keep-checkpoints`).
     pub keep_checkpoints: bool,
     /// Report the process's peak memory in `summary.json` (only meaningful when the process
     /// runs this simulation alone: `actinet run`, not the runs of a sweep, which share one).

@@ -197,7 +197,7 @@ fn finish(
     if o.status.success() || e.contains("already completed") {
         return;
     }
-    assert!(e.contains("no checkpoint.json"), "resume failed: {e}");
+    assert!(e.contains("no checkpoint.actinet"), "resume failed: {e}");
     let again = actinet(&run_args(dir, seed));
     assert!(again.status.success(), "{}", stderr(&again));
 }
@@ -284,17 +284,17 @@ fn bad_checkpoints_and_finished_runs_are_refused() {
     completed_run(&a, 1);
     assert_refused(&a, &["already completed"]);
     std::fs::remove_file(a.join("summary.json")).unwrap();
-    let good = std::fs::read(a.join("checkpoint.json")).unwrap();
-    let ckpt = a.join("checkpoint.json");
+    let good = std::fs::read(a.join("checkpoint.actinet")).unwrap();
+    let ckpt = a.join("checkpoint.actinet");
 
     let mut flipped = good.clone();
     let n = flipped.len();
     flipped[n - 20] ^= 0x04;
     std::fs::write(&ckpt, &flipped).unwrap();
-    assert_refused(&a, &["checkpoint.json", "checksum mismatch"]);
+    assert_refused(&a, &["checkpoint.actinet", "checksum mismatch"]);
 
     std::fs::write(&ckpt, &good[..good.len() / 2]).unwrap();
-    assert_refused(&a, &["checkpoint.json", "truncated"]);
+    assert_refused(&a, &["checkpoint.actinet", "truncated"]);
 
     std::fs::write(&ckpt, b"PK\x03\x04 some zip file").unwrap();
     assert_refused(&a, &["not an actinet checkpoint"]);
@@ -311,7 +311,7 @@ fn bad_checkpoints_and_finished_runs_are_refused() {
     // a checkpoint of another scene (seed 2) dropped into this run folder
     let b = tmp.join("b");
     completed_run(&b, 2);
-    std::fs::copy(b.join("checkpoint.json"), &ckpt).unwrap();
+    std::fs::copy(b.join("checkpoint.actinet"), &ckpt).unwrap();
     assert_refused(&a, &["another scene"]);
 
     // rows the checkpoint counts are gone from timeseries.csv
@@ -327,7 +327,7 @@ fn bad_checkpoints_and_finished_runs_are_refused() {
 
     // no checkpoint at all
     std::fs::remove_file(&ckpt).unwrap();
-    assert_refused(&a, &["no checkpoint.json"]);
+    assert_refused(&a, &["no checkpoint.actinet"]);
 
     // --checkpoint-every must be positive
     let mut args = run_args(&tmp.join("c"), 1);
@@ -415,16 +415,16 @@ fn kept_checkpoints_are_complete_and_each_resumes_to_the_same_run() {
     for (i, f) in files.iter().enumerate() {
         assert_eq!(
             f.file_name().unwrap().to_str().unwrap(),
-            format!("step-{:09}.json", steps[i])
+            format!("step-{:09}.actinet", steps[i])
         );
     }
     // a later --force run into the same folder starts with no stale copies, and leaves a
     // file of the user's there alone
-    std::fs::write(kept.join("step-999999999.json"), "stale").unwrap();
+    std::fs::write(kept.join("step-999999999.actinet"), "stale").unwrap();
     std::fs::write(kept.join("notes.txt"), "mine").unwrap();
     let again = actinet(&[args.clone(), vec!["--force".into()]].concat());
     assert!(again.status.success(), "{}", stderr(&again));
-    assert!(!kept.join("step-999999999.json").exists());
+    assert!(!kept.join("step-999999999.actinet").exists());
     assert!(kept.join("notes.txt").exists());
     assert_eq!(std::fs::read_dir(&kept).unwrap().count(), files.len() + 1);
     // resume from a middle one, as from the rolling checkpoint of a killed run
@@ -436,7 +436,7 @@ fn kept_checkpoints_are_complete_and_each_resumes_to_the_same_run() {
     let middle = &files[files.len() / 2];
     let state = actinet::checkpoint::decode(&std::fs::read(middle).unwrap(), middle).unwrap();
     std::fs::write(partial.join("scene.toml"), &state.scene_toml).unwrap();
-    std::fs::copy(middle, partial.join("checkpoint.json")).unwrap();
+    std::fs::copy(middle, partial.join("checkpoint.actinet")).unwrap();
     for (name, len) in [
         ("timeseries.csv", Some(state.timeseries_bytes)),
         ("positions.csv", state.positions_bytes),
