@@ -78,7 +78,7 @@ enum Command {
     Export(actinet::export::cli::ExportArgs),
     /// Measure the speed–accuracy trade of dt, segmentation and solver settings (ACCURACY.md).
     Accuracy {
-        /// Short runs and few settings (about a minute), for a smoke test; written to
+        /// Short runs and few settings (seconds), for a smoke test; written to
         /// target/accuracy-quick unless --out says otherwise.
         #[arg(long)]
         quick: bool,
