@@ -2,9 +2,9 @@
 //! every family, writes every output, and its numbers obey the relations the method promises.
 //! About 30–60 s in release mode on one core.
 
-use actinet::accuracy::limits::GROWTH_FEEDBACK_LIMIT;
 use actinet::accuracy::report::{orders, write};
 use actinet::accuracy::{run_study, Row, Scale, Setting, StudyTime, FAMILIES};
+use actinet::scene::limits::GROWTH_FEEDBACK_LIMIT;
 use std::sync::OnceLock;
 
 fn study() -> &'static Vec<Row> {

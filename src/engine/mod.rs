@@ -22,7 +22,6 @@ pub mod mechanics;
 pub mod nucleation;
 pub mod setup;
 pub mod simulation;
-pub mod stability;
 pub mod warm_start;
 
 pub use simulation::{Simulation, StepReport};

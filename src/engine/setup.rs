@@ -77,16 +77,6 @@ pub fn add_straight_filament(
     id
 }
 
-/// The longest straight filament that fits in a cylinder of `radius` and `height` with both
-/// ends `margin` from the walls (µm): the diagonal of its axial cross-section, 0 if none fits.
-pub fn longest_chord(radius: f64, height: f64, margin: f64) -> f64 {
-    let (w, h) = (2.0 * (radius - margin), height - 2.0 * margin);
-    if w < 0.0 || h < 0.0 {
-        return 0.0;
-    }
-    w.hypot(h)
-}
-
 /// A straight filament of length `len` with both ends inside the cylinder (radius `radius`,
 /// height `height`), keeping a margin of one filament radius: isotropic direction and uniform
 /// centre, by rejection; if nothing fits in 1000 tries, [`place_in_the_feasible_band`].
@@ -172,6 +162,7 @@ fn place_in_the_feasible_band(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::confinement::longest_chord;
 
     #[test]
     fn filaments_up_to_the_longest_chord_are_placed_inside() {

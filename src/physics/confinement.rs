@@ -115,3 +115,13 @@ impl Walls {
         }
     }
 }
+
+/// The longest straight filament that fits in a cylinder of `radius` and `height` with both
+/// ends `margin` from the walls (µm): the diagonal of its axial cross-section, 0 if none fits.
+pub fn longest_chord(radius: f64, height: f64, margin: f64) -> f64 {
+    let (w, h) = (2.0 * (radius - margin), height - 2.0 * margin);
+    if w < 0.0 || h < 0.0 {
+        return 0.0;
+    }
+    w.hypot(h)
+}

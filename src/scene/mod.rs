@@ -4,7 +4,9 @@
 //! Units are fixed: µm, s, pN (so stress in Pa = pN/µm², stiffness in pN/µm, rigidity in
 //! pN·µm², viscosity in pN·s/µm²). A section that is absent switches its physics off.
 
+pub mod limits;
 mod overrides;
+pub mod stability;
 mod validate;
 
 pub use overrides::apply_override;

@@ -500,7 +500,8 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
         ));
     }
     if let (Some(p), true) = (&s.piston, f.initial_count > 0) {
-        let chord = crate::engine::setup::longest_chord(p.radius, p.initial_height, f.radius);
+        let chord =
+            crate::physics::confinement::longest_chord(p.radius, p.initial_height, f.radius);
         if f.max_length > chord {
             warnings.push(Warning {
                 key: "filament.max_length".into(),
@@ -697,6 +698,6 @@ pub(super) fn validate(mut s: Scene, file: &str) -> Result<(Scene, Vec<Warning>)
             "needs a [piston] section (slice densities are per piston area)",
         ));
     }
-    warnings.extend(super::super::engine::stability::warnings(&s));
+    warnings.extend(super::stability::warnings(&s));
     Ok((s, warnings))
 }

@@ -3,7 +3,7 @@
 //! walls, steric, axial) are stable at any dt but lose accuracy when λ·dt ≫ 1; the growth–force
 //! feedback is explicit and has a hard bound.
 
-use crate::accuracy::limits::{
+use super::limits::{
     GROWTH_FEEDBACK_LIMIT, GROWTH_FEEDBACK_WARN_FRACTION, MAX_NETWORK_TOLERANCE, MAX_STERIC_DT,
     MIN_STERIC_CONTACT_ITERATIONS,
 };
